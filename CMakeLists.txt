@@ -13,6 +13,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 
 option(STEREOLOOP_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(STEREOLOOP_BUILD_BENCHMARKS "Build the Google Benchmark suite (target bench)" ON)
 # Where tests find ../shared/data; the STEREOLOOP_DATA environment variable overrides it at run time.
 set(STEREOLOOP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the stereo evaluation data (Middlebury, KITTI)")
@@ -34,6 +35,15 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 add_subdirectory(libcore)
 add_subdirectory(plugins)
 add_subdirectory(apps/stereoloop)
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt")
+  add_subdirectory(python)
+endif()
+# Install rules and the CMake package (find_package(stereoloop)).
+include(StereoloopInstall OPTIONAL)
+
+if(STEREOLOOP_BUILD_BENCHMARKS AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  add_subdirectory(bench)
+endif()
 
 if(STEREOLOOP_BUILD_TESTS)
   enable_testing()

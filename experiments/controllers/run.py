@@ -48,10 +48,13 @@ ACTUATORS = {
         4: ["uniquenessRatio=0:30", "P2=200:3000", "blockSize=3:11", "speckleWindowSize=0:200"],
     },
 }
-# The reference sweep's step in lattice steps (the sweep controller's `step` option): the full
-# lattice for 1 and 2 actuators, every 10th lattice point for 4 (the full 4-D lattice has
-# millions of points).
-REFERENCE_STEP = {"opencv-bm": {1: 1, 2: 1, 4: 10}, "opencv-sgbm": {1: 1, 2: 20, 4: 20}}
+# The reference sweep's step in lattice steps per actuator (the sweep controller's `step` option):
+# the full lattice where it is affordable, thinned on the wide axes otherwise (the full 4-D
+# lattices have millions of points; SGBM's P2 has a lattice step of 1 over 200..3000).
+REFERENCE_STEP = {
+    "opencv-bm": {1: "1", 2: "1,1", 4: "3,1,6,25"},
+    "opencv-sgbm": {1: "1", 2: "1,20", 4: "3,200,1,25"},
+}
 # SGBM: P1 fixed below the P2 box so that every point satisfies P1 < P2.
 FIXED = {"opencv-bm": ["blockSize=21"], "opencv-sgbm": ["blockSize=5", "P1=100"]}
 

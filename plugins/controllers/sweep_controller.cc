@@ -98,8 +98,11 @@ int NearestIndex(const std::vector<double>& values, double x) {
 
 bool SweepController::Options::IsValid(std::string* error) const {
   std::string why;
-  if (step < 1) {
-    why = "step = " + std::to_string(step) + "; must be >= 1 lattice step";
+  if (step.empty()) {
+    why = "step is empty; give one value for every axis or one per actuator (e.g. step=1,20)";
+  } else if (const auto bad = std::find_if(step.begin(), step.end(), [](int k) { return k < 1; });
+             bad != step.end()) {
+    why = "step = " + std::to_string(*bad) + "; must be >= 1 lattice step";
   } else if (points < 2) {
     why = "points = " + std::to_string(points) + "; must be >= 2 per real axis";
   } else if (refine < 1 || refine > 30) {
@@ -113,8 +116,9 @@ bool SweepController::Options::IsValid(std::string* error) const {
 std::vector<OptionInfo> SweepController::OptionList() const {
   const Options d;
   return {
-      {"step", std::to_string(d.step),
-       "lattice steps between grid points on lattice axes, >= 1 (1 = every legal value)"},
+      {"step", std::to_string(d.step.front()),
+       "lattice steps between grid points on lattice axes, >= 1 (1 = every legal value); one "
+       "value for all axes or a comma-separated list, one per actuator (e.g. 1,20)"},
       {"points", std::to_string(d.points), "grid points per real (continuous) axis, >= 2"},
       {"refine", std::to_string(d.refine),
        "coarse-to-fine levels, >= 1 (1 = the plain grid); each level halves the spacing "
@@ -129,7 +133,14 @@ void SweepController::SetOptions(const std::map<std::string, std::string>& optio
   Options o = options_;
   for (const auto& [key, value] : options) {
     if (key == "step") {
-      o.step = ParseOptionInt(kName, key, value);
+      o.step.clear();
+      std::size_t begin = 0;
+      while (true) {
+        const std::size_t comma = value.find(',', begin);
+        o.step.push_back(ParseOptionInt(kName, key, value.substr(begin, comma - begin)));
+        if (comma == std::string::npos) break;
+        begin = comma + 1;
+      }
     } else if (key == "points") {
       o.points = ParseOptionInt(kName, key, value);
     } else if (key == "refine") {
@@ -144,6 +155,11 @@ void SweepController::SetOptions(const std::map<std::string, std::string>& optio
   std::string why;
   if (!o.IsValid(&why)) throw InvalidArgument(std::string(kName) + " option " + why);
   options_ = o;
+}
+
+int SweepController::AxisStep(int i) const {
+  return options_.step.size() == 1 ? options_.step.front()
+                                   : options_.step.at(static_cast<std::size_t>(i));
 }
 
 std::vector<double> SweepController::AxisValues(const Plant& plant, int i) const {
@@ -163,9 +179,10 @@ std::vector<double> SweepController::AxisValues(const Plant& plant, int i) const
     values.erase(std::unique(values.begin(), values.end(),
                              [&](double a, double b) { return b - a <= tolerance; }),
                  values.end());
-    if (options_.step > 1) {
+    const auto step = static_cast<std::size_t>(AxisStep(i));
+    if (step > 1) {
       std::vector<double> thinned;
-      for (std::size_t k = 0; k < values.size(); k += options_.step) thinned.push_back(values[k]);
+      for (std::size_t k = 0; k < values.size(); k += step) thinned.push_back(values[k]);
       if (thinned.back() != values.back()) thinned.push_back(values.back());
       values = std::move(thinned);
     }
@@ -182,6 +199,15 @@ bool SweepController::IsValid(const Plant& plant, std::string* error) const {
   std::string why;
   if (!options_.IsValid(&why)) {
     if (error) *error = std::string(kName) + " option " + why;
+    return false;
+  }
+  if (options_.step.size() > 1 &&
+      options_.step.size() != static_cast<std::size_t>(plant.dimension())) {
+    if (error) {
+      *error = std::string(kName) + ": step has " + std::to_string(options_.step.size()) +
+               " values but the plant has " + std::to_string(plant.dimension()) +
+               " actuators; give one value for all axes or one per actuator";
+    }
     return false;
   }
   std::vector<std::vector<double>> axes;

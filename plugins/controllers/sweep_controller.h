@@ -17,9 +17,10 @@ namespace stereoloop::controllers {
 class SweepController : public Controller {
  public:
   struct Options {
-    // Lattice steps between neighbouring grid points on lattice axes, >= 1 (1 = every legal
-    // value). The upper end of the box is always a grid point.
-    int step = 1;
+    // Lattice steps between neighbouring grid points on lattice axes, each >= 1 (1 = every legal
+    // value): one value for every axis, or one per actuator in the plant's order (option text
+    // "step=1,20"). The upper end of the box is always a grid point. Real axes use `points`.
+    std::vector<int> step = {1};
     // Grid points on each continuous (real) axis, evenly spaced over the box ends, >= 2.
     int points = 11;
     // Levels of coarse-to-fine refinement, >= 1. 1 = the plain grid. With L > 1 the first level
@@ -43,6 +44,9 @@ class SweepController : public Controller {
   void SetOptions(const std::map<std::string, std::string>& options) override;
   bool IsValid(const Plant& plant, std::string* error) const override;
   Summary Minimize(Plant& plant, const MinimizeOptions& options) override;
+
+  // The step of axis i under the current options (the single value, or the i-th of a list).
+  int AxisStep(int i) const;
 
   // The grid coordinates of axis i (normalised, snapped, increasing) under the current options.
   std::vector<double> AxisValues(const Plant& plant, int i) const;

@@ -169,6 +169,32 @@ TEST(SweepControllerTest, StepAndPointsShapeTheGrid) {
   EXPECT_DOUBLE_EQ(s.best_parameters.at("u"), 0.0);
 }
 
+TEST(SweepControllerTest, StepPerActuator) {
+  FunctionPlant plant(
+      {{"a", 0, 20, 1, 0}, {"b", 0, 20, 1, 0}},
+      [](const std::vector<double>& v) { return std::abs(v[0] - 9) + std::abs(v[1] - 10); },
+      PlantBudget{1000, 0.0, 1});
+  SweepController c;
+  c.SetOptions({{"step", "1,10"}});
+  EXPECT_EQ(c.AxisValues(plant, 0).size(), 21u);
+  std::vector<double> b;
+  for (double x : c.AxisValues(plant, 1)) b.push_back(std::round(x * 20));
+  EXPECT_THAT(b, ElementsAre(0, 10, 20));
+  const Summary s = c.Minimize(plant, {});
+  EXPECT_EQ(s.evaluations, 21 * 3);
+  EXPECT_DOUBLE_EQ(s.best_parameters.at("a"), 9.0);
+  EXPECT_DOUBLE_EQ(s.best_parameters.at("b"), 10.0);
+
+  // A list must have one value per actuator.
+  c.SetOptions({{"step", "1,2,3"}});
+  std::string why;
+  EXPECT_FALSE(c.IsValid(plant, &why));
+  EXPECT_THAT(why, HasSubstr("step has 3 values but the plant has 2 actuators"));
+  EXPECT_EQ(c.Minimize(plant, {}).termination, TerminationType::kFailure);
+  EXPECT_THROW(c.SetOptions({{"step", "1,0"}}), InvalidArgument);
+  EXPECT_THROW(c.SetOptions({{"step", "1,"}}), InvalidArgument);
+}
+
 TEST(SweepControllerTest, SweepsAMatcherParameterLattice) {
   // blockSize=5:21 holds the odd values only; the sweep must visit each exactly once.
   const StereoPair pair = LoadScene("synthetic:width=96,height=64");
