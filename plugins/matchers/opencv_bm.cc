@@ -21,87 +21,8 @@ namespace {
 
 constexpr const char* kName = "opencv-bm";
 
-ParameterSpec MakeBmSpec() {
-  std::vector<Parameter> p = {
-      IntegerParameter("minDisparity", -256, 256, 0,
-                       "smallest disparity searched [px]; bounds ours (OpenCV has none)"),
-      MultipleOfParameter(
-          "numDisparities", 16, 16, 512, 64,
-          "width of the disparity search range [px]; OpenCV: a positive multiple of 16 "
-          "(create()'s 0 becomes 64); upper bound ours"),
-      OddParameter("blockSize", 5, 255, 21,
-                   "side of the square SAD window [px]; OpenCV: odd, 5..255, below the image "
-                   "width and height"),
-      IntegerParameter("speckleWindowSize", 0, 1000, 0,
-                       "largest connected region [px] the speckle filter removes; 0 disables the "
-                       "filter; upper bound ours"),
-      IntegerParameter("speckleRange", 0, 256, 0,
-                       "largest disparity step inside a speckle region, in 1/16 px (16 = 1 px); "
-                       "used only with speckleWindowSize > 0; bounds ours (16 px)"),
-      IntegerParameter("disp12MaxDiff", -1, 128, -1,
-                       "largest left-right disagreement [px] kept; -1 disables the check; upper "
-                       "bound ours"),
-      ChoiceParameter("preFilterType", {{0, "NORMALIZED_RESPONSE"}, {1, "XSOBEL"}}, 1,
-                      "pre-filter: local mean-normalised response or horizontal Sobel "
-                      "(StereoBM::PREFILTER_*)"),
-      OddParameter("preFilterSize", 5, 255, 9,
-                   "window of the NORMALIZED_RESPONSE pre-filter [px]; unused with XSOBEL; "
-                   "OpenCV: odd, 5..255"),
-      IntegerParameter("preFilterCap", 1, 63, 31,
-                       "pre-filtered values are clipped to +-preFilterCap; OpenCV: 1..63"),
-      IntegerParameter("textureThreshold", 0, 10000, 10,
-                       "pixels whose window texture (sum of |pre-filtered|) is below this are "
-                       "invalid; 0 disables; OpenCV: >= 0, upper bound ours"),
-      IntegerParameter("uniquenessRatio", 0, 100, 15,
-                       "margin [%] by which the best SAD must beat every SAD outside best+-1; 0 "
-                       "disables; OpenCV: >= 0, upper bound ours"),
-  };
-
-  std::vector<ParameterRule> rules;
-  rules.push_back({"blockSize < min(image width, image height)",
-                   [](const ParameterSet& v, cv::Size image, std::string* why) {
-                     if (image.empty()) return true;
-                     const int block = IntValue(v, "blockSize");
-                     if (block < std::min(image.width, image.height)) return true;
-                     *why = "blockSize = " + std::to_string(block) +
-                            ": must be smaller than the image's " + "width and height (" +
-                            SizeText(image) + "), as OpenCV's StereoBM requires";
-                     return false;
-                   }});
-  rules.push_back({"preFilterSize <= image height with NORMALIZED_RESPONSE",
-                   [](const ParameterSet& v, cv::Size image, std::string* why) {
-                     // OpenCV's normalised pre-filter reads preFilterSize/2 rows without clamping
-                     // them to the image; it has no check of its own.
-                     if (image.empty() || IntValue(v, "preFilterType") != 0) return true;
-                     const int size = IntValue(v, "preFilterSize");
-                     if (size <= image.height) return true;
-                     *why = "preFilterSize = " + std::to_string(size) +
-                            ": must not exceed the image height " + std::to_string(image.height) +
-                            " with preFilterType = NORMALIZED_RESPONSE";
-                     return false;
-                   }});
-  rules.push_back(
-      {"the image is wide enough for the disparity range and block to leave a valid column",
-       [](const ParameterSet& v, cv::Size image, std::string* why) {
-         if (image.empty()) return true;
-         const int min_d = IntValue(v, "minDisparity");
-         const int num_d = IntValue(v, "numDisparities");
-         const int block = IntValue(v, "blockSize");
-         const int needed = MinWidthForBm(min_d, num_d, block);
-         if (image.width >= needed) return true;
-         *why = "minDisparity = " + std::to_string(min_d) +
-                ", numDisparities = " + std::to_string(num_d) +
-                ", blockSize = " + std::to_string(block) + ": no column of a " +
-                std::to_string(image.width) +
-                " px wide image can get a disparity (needs a width of at least " +
-                std::to_string(needed) + " px); lower numDisparities or blockSize";
-         return false;
-       }});
-  return ParameterSpec(kName, std::move(p), std::move(rules));
-}
-
 const ParameterSpec& BmSpec() {
-  static const ParameterSpec spec = MakeBmSpec();
+  static const ParameterSpec spec = MakeBmSpec(kName);
   return spec;
 }
 

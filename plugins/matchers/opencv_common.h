@@ -45,4 +45,9 @@ int MinWidthForBm(int min_disparity, int num_disparities, int block_size);
 // and MODE_SGBM_3WAY throws from a destructor, which terminates the process.
 int MinWidthForSgbm(int min_disparity, int num_disparities);
 
+// The parameter spec of cv::StereoBM (OpenCV 4.6 names, checks and create() defaults, plus the
+// image rules that keep BM away from its traps), owned by `owner` in messages. opencv-bm and
+// fast-bm share it: fast-bm computes exactly BM's map, so it accepts exactly BM's parameters.
+ParameterSpec MakeBmSpec(const std::string& owner);
+
 }  // namespace stereoloop::matchers

@@ -12,6 +12,11 @@ struct Disparity {
   // parameters, so a larger blockSize or numDisparities, which widens the invalid border, is not
   // rewarded for shrinking the image. Default: the whole image.
   cv::Rect roi;
+  // Optional per-pixel confidence from matchers that keep their matching costs (fast-bm):
+  // CV_32FC1, the best SAD outside best±1 divided by the best SAD (>= 1; +inf when the best SAD
+  // is 0 and the runner-up is not), at valid pixels; 0 at invalid ones. Empty when the matcher
+  // does not expose its costs (opencv-bm, opencv-sgbm).
+  cv::Mat uniqueness_margin;
 
   cv::Size size() const { return value.size(); }
   int ValidCount() const;  // Valid pixels inside roi.

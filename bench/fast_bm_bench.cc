@@ -1,0 +1,190 @@
+// fast-bm against opencv-bm (cv::StereoBM, OpenCV 4.6) on the same images in one run:
+//   OpenCvBm       one full compute through the opencv-bm plugin;
+//   FastBmFull     one full compute of fast-bm with emptied caches (all three stages);
+//   FastBmStage3   one compute after a uniquenessRatio change (stage 3 only);
+//   FastBmSweepU   101 computes, uniquenessRatio 0..100, from empty caches;
+//   FastBmSweep2D  808 computes, uniquenessRatio 0..100 x 8 textureThreshold values.
+// Each at 1 thread and at all cores (OpenCV's threads and a TBB arena both limited), on teddy
+// (64 disparities), a synthetic 640x480 pair (64) and KITTI 000070 (128). A sweep at all cores
+// runs its evaluations on TBB with one clone per thread, as MatcherPlant does. scripts/bench
+// turns the JSON output into the ratio table of docs/performance.md.
+#include <benchmark/benchmark.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "matchers/fast_bm.h"
+#include "stereoloop/matcher.h"
+#include "stereoloop/registry.h"
+#include "stereoloop/scene.h"
+
+namespace stereoloop {
+namespace {
+
+struct BenchScene {
+  std::string name;
+  std::string spec;  // LoadScene argument; dataset folders relative to the data folder.
+  bool in_data = false;
+  int num_disparities = 64;
+};
+
+const std::vector<BenchScene>& BenchScenes() {
+  static const std::vector<BenchScene> scenes = {
+      {"teddy", "middlebury2001_2003/teddy", true, 64},
+      {"synthetic640", "synthetic:width=640,height=480", false, 64},
+      {"kitti000070", "kitti2012/000070", true, 128},
+  };
+  return scenes;
+}
+
+const StereoPair& Pair(const BenchScene& s) {
+  static std::vector<std::unique_ptr<StereoPair>> cache(BenchScenes().size());
+  const std::size_t i = static_cast<std::size_t>(&s - BenchScenes().data());
+  if (!cache[i]) {
+    std::string spec = s.spec;
+    if (s.in_data) {
+      const char* env = std::getenv("STEREOLOOP_DATA");
+      const std::filesystem::path dir = env != nullptr ? env : STEREOLOOP_BENCH_DATA_DIR;
+      spec = (dir / s.spec).string();
+    }
+    cache[i] = std::make_unique<StereoPair>(LoadScene(spec));
+  }
+  return *cache[i];
+}
+
+constexpr int kTextureValues[8] = {0, 5, 10, 20, 50, 100, 200, 500};
+
+// Runs `body` with `threads` threads for OpenCV and TBB.
+template <typename F>
+void WithThreads(int threads, F&& body) {
+  cv::setNumThreads(threads);
+  tbb::task_arena arena(threads);
+  arena.execute(body);
+}
+
+// The evaluations of a sweep: serial on one thread, on TBB with per-thread clones otherwise.
+void Sweep(const Matcher& prototype, const StereoPair& pair,
+           const std::vector<ParameterSet>& points, int threads) {
+  if (threads == 1) {
+    const auto m = prototype.Clone();
+    for (const auto& p : points) benchmark::DoNotOptimize(m->Compute(pair, p));
+    return;
+  }
+  tbb::enumerable_thread_specific<std::unique_ptr<Matcher>> clones(
+      [&prototype] { return prototype.Clone(); });
+  tbb::parallel_for(std::size_t{0}, points.size(), [&](std::size_t i) {
+    benchmark::DoNotOptimize(clones.local()->Compute(pair, points[i]));
+  });
+}
+
+void Register(const BenchScene& s, int threads) {
+  const std::string suffix = "/" + s.name + "/threads:" + std::to_string(threads);
+  const ParameterSet base = {{"numDisparities", s.num_disparities}};
+
+  benchmark::RegisterBenchmark(("OpenCvBm" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st)
+                                     benchmark::DoNotOptimize(bm->Compute(pair, base));
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("FastBmFull" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 matchers::FastBm m;
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     // Empty caches: every stage runs (as on a new frame), in
+                                     // recycled memory as OpenCV's.
+                                     m.cache()->prefiltered.Clear();
+                                     m.cache()->searches.Clear();
+                                     benchmark::DoNotOptimize(m.Compute(pair, base));
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("FastBmStage3" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 matchers::FastBm m;
+                                 WithThreads(threads, [&] {
+                                   m.Compute(pair, base);
+                                   int u = 0;
+                                   for (auto _ : st) {
+                                     ParameterSet p = base;
+                                     p["uniquenessRatio"] = (u++ % 2 == 0) ? 10 : 20;
+                                     benchmark::DoNotOptimize(m.Compute(pair, p));
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("FastBmSweepU" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 std::vector<ParameterSet> points;
+                                 for (int u = 0; u <= 100; ++u) {
+                                   ParameterSet p = base;
+                                   p["uniquenessRatio"] = u;
+                                   points.push_back(p);
+                                 }
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const matchers::FastBm prototype;  // Empty caches each sweep.
+                                     Sweep(prototype, pair, points, threads);
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("FastBmSweep2D" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 std::vector<ParameterSet> points;
+                                 for (int t : kTextureValues) {
+                                   for (int u = 0; u <= 100; ++u) {
+                                     ParameterSet p = base;
+                                     p["uniquenessRatio"] = u;
+                                     p["textureThreshold"] = t;
+                                     points.push_back(p);
+                                   }
+                                 }
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const matchers::FastBm prototype;
+                                     Sweep(prototype, pair, points, threads);
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+}
+
+}  // namespace
+}  // namespace stereoloop
+
+int main(int argc, char** argv) {
+  const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  for (const auto& s : stereoloop::BenchScenes()) {
+    stereoloop::Register(s, 1);
+    if (all > 1) stereoloop::Register(s, all);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

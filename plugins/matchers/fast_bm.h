@@ -1,0 +1,51 @@
+// "fast-bm": the project's own block matcher. It computes exactly cv::StereoBM's disparities
+// (OpenCV 4.6, as the opencv-bm plugin runs it) with the same parameter spec, in three stages
+// whose results are cached by the parameters they read:
+//   1. pre-filter (preFilterType, preFilterSize with NORMALIZED_RESPONSE, preFilterCap);
+//   2. SAD search (minDisparity, numDisparities, blockSize): per pixel the best disparity with
+//      its sub-pixel step, the best SAD, the best SAD outside best±1 and the texture sum;
+//   3. decisions (textureThreshold, uniquenessRatio, disp12MaxDiff, speckleWindowSize,
+//      speckleRange), run on every call.
+// So a uniqueness or texture sweep costs about one search. It also exposes the per-pixel
+// uniqueness margin (Disparity::uniqueness_margin).
+#pragma once
+
+#include <memory>
+
+#include "matchers/fast_bm_cache.h"
+#include "stereoloop/matcher.h"
+
+namespace stereoloop::matchers {
+
+class FastBm final : public Matcher {
+ public:
+  // What this instance ran (not counting what it found in the cache).
+  struct Stats {
+    long computes = 0;        // Compute() calls that returned a map.
+    long prefilter_runs = 0;  // Stage 1 computed.
+    long search_runs = 0;     // Stage 2 computed.
+    long decide_runs = 0;     // Stage 3 computed.
+  };
+
+  FastBm();
+  // Shares `cache` (Clone() does this); never null.
+  explicit FastBm(std::shared_ptr<fast_bm::StageCache> cache);
+
+  const ParameterSpec& Spec() const override;
+  Disparity Compute(const StereoPair& pair, const ParameterSet& params) override;
+  // A fresh instance sharing this one's stage cache (thread-safe), with zeroed stats.
+  std::unique_ptr<Matcher> Clone() const override;
+  // The same files and parameters as opencv-bm: the maps are identical.
+  bool WriteOpenCvYaml(const ParameterSet& params,
+                       const std::filesystem::path& path) const override;
+  std::vector<RosParameter> Ros2Parameters(const ParameterSet& params) const override;
+
+  const Stats& stats() const { return stats_; }
+  const std::shared_ptr<fast_bm::StageCache>& cache() const { return cache_; }
+
+ private:
+  std::shared_ptr<fast_bm::StageCache> cache_;
+  Stats stats_;
+};
+
+}  // namespace stereoloop::matchers

@@ -1,0 +1,78 @@
+// fast-bm's stage caches: pre-filtered pairs (stage 1) and search results (stage 2), keyed by the
+// image content and the parameters each stage reads. Thread-safe: the clones of one fast-bm
+// matcher share one cache, so a TBB sweep whose evaluations differ only in decision parameters
+// computes stages 1 and 2 once, whichever thread gets there first; the others wait for it.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "matchers/fast_bm_params.h"
+#include "matchers/fast_bm_search.h"
+
+namespace stereoloop::matchers::fast_bm {
+
+struct PrefilteredPair {
+  cv::Mat left, right;  // CV_8UC1, values 0..2 * preFilterCap.
+};
+
+// A 64-bit content hash of both views and their size. A new frame (or an image edited in place)
+// gets a new key, so no cached stage survives a change of the images.
+uint64_t HashPair(const cv::Mat& left, const cv::Mat& right);
+
+// A small least-recently-used map of computed values. Get() computes a missing value outside
+// the lock (inside a TBB isolation region, so a thread waiting for its own parallel loops never
+// picks up another evaluation that would wait for this very value); concurrent callers for the
+// same key wait for the one computation. An evicted value that nobody holds any more is kept as
+// a spare and handed to the next computation, which reuses its buffers (cv::Mat::create keeps
+// memory of the right size): a new frame then costs no fresh pages.
+template <typename Value>
+class FutureCache {
+ public:
+  using Key = std::vector<int64_t>;
+  using Ptr = std::shared_ptr<const Value>;
+  // Computes the value; `spare` (may be null) is an unused old value whose buffers may be reused.
+  using Compute = std::function<Value(const Value* spare)>;
+
+  explicit FutureCache(std::size_t capacity) : capacity_(capacity) {}
+
+  // `computed` (optional) tells whether this call ran `compute`.
+  Ptr Get(const Key& key, const Compute& compute, bool* computed);
+
+  void Clear();
+  std::size_t size() const;
+
+ private:
+  struct Entry {
+    std::shared_future<Ptr> value;
+    uint64_t last_use = 0;
+    int waiters = 0;  // Callers holding `value` before it was ready (they will read it).
+  };
+  // Removes `it`, keeping its value as the spare when it is ready and unreferenced. Locked.
+  void EraseLocked(typename std::map<Key, Entry>::iterator it);
+
+  mutable std::mutex mutex_;
+  std::map<Key, Entry> entries_;
+  Ptr spare_;
+  uint64_t clock_ = 0;
+  std::size_t capacity_;
+};
+
+class StageCache {
+ public:
+  // Entries kept per stage: a tune over blockSize, say, revisits a handful of search keys.
+  static constexpr std::size_t kPrefilterEntries = 6;
+  static constexpr std::size_t kSearchEntries = 6;
+
+  FutureCache<PrefilteredPair> prefiltered{kPrefilterEntries};
+  FutureCache<SearchResult> searches{kSearchEntries};
+};
+
+}  // namespace stereoloop::matchers::fast_bm

@@ -1,0 +1,239 @@
+#include "matchers/fast_bm_search.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <opencv2/core/hal/intrin.hpp>
+#include <opencv2/imgproc.hpp>
+#include <type_traits>
+#include <vector>
+
+namespace stereoloop::matchers::fast_bm {
+namespace {
+
+// What stage 3 needs of the uniqueness test, precomputed: BM rejects with ratio u > 0 iff
+// second <= best + floor(best * u / 100), i.e. iff u >= ceil(100 * (second - best) / best).
+inline void StoreRatioAndMargin(int best, int second, uchar* ratio, float* margin) {
+  const int64_t excess = static_cast<int64_t>(second) - best;
+  int64_t u = 1;
+  if (excess > 0) u = best > 0 ? (100 * excess + best - 1) / best : 255;
+  *ratio = static_cast<uchar>(std::min<int64_t>(std::max<int64_t>(u, 1), 255));
+  if (best > 0) {
+    *margin = static_cast<float>(second) / static_cast<float>(best);
+  } else {
+    *margin = second > 0 ? std::numeric_limits<float>::infinity() : 1.0f;
+  }
+}
+
+// One pixel's disparity decisions on 16-bit SADs, with OpenCV's universal intrinsics (128-bit
+// lanes, so that nd, a multiple of 16, always fills whole vectors): moves the window SAD `sad`
+// one column right (when `add` is given), and finds the smallest SAD, its first index and the
+// smallest SAD outside that index±1, in one pass over the disparities.
+//
+// Per lane it keeps the smallest value v1 (first index i1, by a strict compare) and the smallest
+// value at any other position v2. The three excluded indices mind-1, mind, mind+1 fall into
+// three different lanes (8 lanes), so each lane holds at most one of them: a lane whose i1 is
+// excluded contributes v2, any other lane v1 (its minimum sits at an allowed index).
+inline void BestAndSecond16(uint16_t* sad, const uint16_t* add, const uint16_t* sub, int nd,
+                            uint16_t* best, int* best_index, uint16_t* second) {
+  const cv::v_uint16x8 eight = cv::v_setall_u16(8);
+  cv::v_uint16x8 v1 = cv::v_setall_u16(0xffff), v2 = v1, i1 = cv::v_setzero_u16();
+  cv::v_uint16x8 idx(0, 1, 2, 3, 4, 5, 6, 7);
+  for (int d = 0; d < nd; d += 8) {
+    cv::v_uint16x8 v = cv::v_load(sad + d);
+    if (add != nullptr) {
+      v = cv::v_sub_wrap(cv::v_add_wrap(v, cv::v_load(add + d)), cv::v_load(sub + d));
+      cv::v_store(sad + d, v);
+    }
+    const cv::v_uint16x8 smaller = v < v1;
+    v2 = cv::v_select(smaller, v1, cv::v_min(v2, v));
+    i1 = cv::v_select(smaller, idx, i1);
+    v1 = cv::v_min(v1, v);
+    idx = cv::v_add_wrap(idx, eight);
+  }
+  const uint16_t m = cv::v_reduce_min(v1);
+  const int mind = static_cast<int>(
+      cv::v_reduce_min(cv::v_select(v1 == cv::v_setall_u16(m), i1, cv::v_setall_u16(0xffff))));
+  // i1 within mind±1: (i1 - (mind - 1)) mod 2^16 <= 2.
+  const cv::v_uint16x8 excluded =
+      cv::v_sub_wrap(i1, cv::v_setall_u16(static_cast<uint16_t>(mind - 1))) <
+      cv::v_setall_u16(3);
+  *best = m;
+  *best_index = mind;
+  *second = cv::v_reduce_min(cv::v_select(excluded, v2, v1));
+}
+
+// Column sums V[i][d] of |left - right| over the window rows, for every window column i, are
+// kept per row band and moved down a row at a time; the window SAD S[d] then slides along the
+// row. T is uint16_t when no SAD can reach 2^16 (blockSize^2 * 2 * preFilterCap < 2^16): the
+// add-then-subtract updates wrap but every final sum is exact. Otherwise int32_t.
+//
+// The inner loops run over the disparities, contiguous in memory and a multiple of 16 long, with
+// no dependence between iterations: GCC vectorises them (SSE2 at the default -O3 of Release;
+// checked with -fopt-info-vec). Unsigned 8-bit max/min/sub gives |a - b| without widening.
+template <typename T>
+void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, const BmGeometry& g,
+                int y_begin, int y_end, SearchResult* out) {
+  const int nd = p.num_disparities, half = g.half, w = g.width;
+  const int xc0 = g.search_x0 - half;
+  const int ncols = (g.search_x1 + half) - xc0;
+  std::vector<int> lcol(static_cast<std::size_t>(ncols)), rcol(static_cast<std::size_t>(ncols));
+  for (int i = 0; i < ncols; ++i) {
+    const int xc = xc0 + i;
+    lcol[i] = std::clamp(xc, 0, w - 1);
+    // OpenCV reads right columns rofs + clamp(x, -rofs, width - nd - rofs) + d.
+    rcol[i] = std::clamp(xc - g.max_disparity, 0, w - nd);
+  }
+  std::vector<T> columns(static_cast<std::size_t>(ncols) * nd, T(0));
+  std::vector<T> sad_buffer(static_cast<std::size_t>(nd));
+  T* const sad = sad_buffer.data();
+
+  auto add_row = [&](int r) {
+    const uchar* lrow = left.ptr<uchar>(r);
+    const uchar* rrow = right.ptr<uchar>(r);
+    for (int i = 0; i < ncols; ++i) {
+      const uchar l = lrow[lcol[i]];
+      const uchar* __restrict rr = rrow + rcol[i];
+      T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
+      for (int d = 0; d < nd; ++d) {
+        const uchar a = static_cast<uchar>(std::max(l, rr[d]) - std::min(l, rr[d]));
+        v[d] = static_cast<T>(v[d] + a);
+      }
+    }
+  };
+  auto move_down = [&](int r_add, int r_sub) {
+    const uchar* la_row = left.ptr<uchar>(r_add);
+    const uchar* ra_row = right.ptr<uchar>(r_add);
+    const uchar* ls_row = left.ptr<uchar>(r_sub);
+    const uchar* rs_row = right.ptr<uchar>(r_sub);
+    for (int i = 0; i < ncols; ++i) {
+      const uchar la = la_row[lcol[i]], ls = ls_row[lcol[i]];
+      const uchar* __restrict ra = ra_row + rcol[i];
+      const uchar* __restrict rs = rs_row + rcol[i];
+      T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
+      if constexpr (std::is_same_v<T, uint16_t>) {
+        const cv::v_uint8x16 vla = cv::v_setall_u8(la), vls = cv::v_setall_u8(ls);
+        for (int d = 0; d < nd; d += 16) {
+          cv::v_uint16x8 a0, a1, s0, s1;
+          cv::v_expand(cv::v_absdiff(vla, cv::v_load(ra + d)), a0, a1);
+          cv::v_expand(cv::v_absdiff(vls, cv::v_load(rs + d)), s0, s1);
+          cv::v_store(v + d, cv::v_sub_wrap(cv::v_add_wrap(cv::v_load(v + d), a0), s0));
+          cv::v_store(v + d + 8, cv::v_sub_wrap(cv::v_add_wrap(cv::v_load(v + d + 8), a1), s1));
+        }
+      } else {
+        for (int d = 0; d < nd; ++d) {
+          const uchar a = static_cast<uchar>(std::max(la, ra[d]) - std::min(la, ra[d]));
+          const uchar s = static_cast<uchar>(std::max(ls, rs[d]) - std::min(ls, rs[d]));
+          v[d] = static_cast<T>(v[d] + a - s);
+        }
+      }
+    }
+  };
+
+  for (int r = y_begin - half; r <= y_begin + half; ++r) add_row(r);
+  for (int y = y_begin; y < y_end; ++y) {
+    if (y > y_begin) move_down(y + half, y - half - 1);
+    short* out_disp = out->disparity16.ptr<short>(y);
+    int* out_best = out->best.ptr<int>(y);
+    uchar* out_ratio = out->rejecting_ratio.ptr<uchar>(y);
+    float* out_margin = out->margin.ptr<float>(y);
+
+    std::fill(sad, sad + nd, T(0));
+    for (int i = 0; i <= 2 * half; ++i) {
+      const T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
+      for (int d = 0; d < nd; ++d) sad[d] = static_cast<T>(sad[d] + v[d]);
+    }
+    for (int x = g.search_x0; x < g.search_x1; ++x) {
+      const T* add = nullptr;
+      const T* sub = nullptr;
+      if (x > g.search_x0) {
+        const int i = x - xc0;
+        add = columns.data() + static_cast<std::size_t>(i + half) * nd;
+        sub = columns.data() + static_cast<std::size_t>(i - half - 1) * nd;
+      }
+      T m;
+      int mind;
+      T s2;
+      if constexpr (std::is_same_v<T, uint16_t>) {
+        BestAndSecond16(sad, add, sub, nd, &m, &mind, &s2);
+      } else {
+        if (add != nullptr) {
+          for (int d = 0; d < nd; ++d) sad[d] = static_cast<T>(sad[d] + add[d] - sub[d]);
+        }
+        m = sad[0];
+        for (int d = 1; d < nd; ++d) m = std::min(m, sad[d]);
+        mind = 0;
+        while (sad[mind] != m) ++mind;
+        s2 = std::numeric_limits<T>::max();
+        for (int d = 0; d < mind - 1; ++d) s2 = std::min(s2, sad[d]);
+        for (int d = mind + 2; d < nd; ++d) s2 = std::min(s2, sad[d]);
+      }
+      // Sub-pixel parabola through the neighbours, mirrored at the ends of the range (OpenCV
+      // sets sad[-1] = sad[1] and sad[nd] = sad[nd - 2]).
+      const int best = static_cast<int>(m);
+      const int pn = static_cast<int>(sad[mind + 1 < nd ? mind + 1 : nd - 2]);
+      const int nn = static_cast<int>(sad[mind > 0 ? mind - 1 : 1]);
+      const int k = pn + nn - 2 * best + std::abs(pn - nn);
+      const int whole = nd - mind - 1 + p.min_disparity;
+      const int step = k != 0 ? (pn - nn) * 256 / k : 0;
+      out_disp[x] = static_cast<short>((whole * 256 + step + 15) >> 4);
+      out_best[x] = best;
+      StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
+    }
+  }
+}
+
+}  // namespace
+
+std::size_t SearchResult::Bytes() const {
+  return disparity16.total() * disparity16.elemSize() + best.total() * best.elemSize() +
+         texture.total() * texture.elemSize() +
+         rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize();
+}
+
+SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p,
+                    const SearchResult* reuse) {
+  CV_Assert(left.type() == CV_8UC1 && right.type() == CV_8UC1 && left.size() == right.size());
+  const BmGeometry g(left.size(), p);
+  SearchResult out;
+  if (reuse != nullptr) out = *reuse;  // Shares the buffers; create() below keeps them.
+  out.disparity16.create(left.size(), CV_16SC1);
+  out.best.create(left.size(), CV_32SC1);
+  out.rejecting_ratio.create(left.size(), CV_8UC1);
+  out.margin.create(left.size(), CV_32FC1);
+
+  // Texture: a box sum of |left - cap| with replicated edges, exact in 32-bit integers, then
+  // saturated to 16 bits.
+  cv::Mat centred, texture32;
+  cv::absdiff(left, cv::Scalar::all(p.prefilter_cap), centred);
+  cv::boxFilter(centred, texture32, CV_32S, cv::Size(p.block_size, p.block_size), cv::Point(-1, -1),
+                false, cv::BORDER_REPLICATE);
+  texture32.convertTo(out.texture, CV_16U);  // Saturating.
+
+  const int rows = g.rows_y1 - g.rows_y0;
+  if (rows <= 0 || g.search_x1 <= g.search_x0) return out;
+  // Bands: each starts by summing blockSize rows, so use few, but enough for every thread.
+  const int threads = tbb::this_task_arena::max_concurrency();
+  const int bands = threads <= 1 ? 1 : std::clamp(rows / (2 * p.block_size + 8), 1, 4 * threads);
+  const bool shorts =
+      static_cast<long>(p.block_size) * p.block_size * 2 * p.prefilter_cap < (1L << 16);
+  tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
+    for (int b = r.begin(); b < r.end(); ++b) {
+      const int y0 = g.rows_y0 + static_cast<int>(static_cast<long>(rows) * b / bands);
+      const int y1 = g.rows_y0 + static_cast<int>(static_cast<long>(rows) * (b + 1) / bands);
+      if (y0 >= y1) continue;
+      if (shorts) {
+        SearchBand<uint16_t>(left, right, p, g, y0, y1, &out);
+      } else {
+        SearchBand<int32_t>(left, right, p, g, y0, y1, &out);
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace stereoloop::matchers::fast_bm

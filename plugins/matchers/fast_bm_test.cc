@@ -1,0 +1,202 @@
+// Unit tests of fast-bm's stages and caches. Pixel parity with opencv-bm over the whole domain is
+// tests/fast_bm_parity_test.cc; here a few comparisons check that caching never changes a map.
+#include "matchers/fast_bm.h"
+
+#include <gtest/gtest.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "stereoloop/registry.h"
+#include "stereoloop/scene.h"
+
+namespace stereoloop::matchers {
+namespace {
+
+const StereoPair& Pair() {
+  static const StereoPair pair = LoadScene("synthetic:width=160,height=120");
+  return pair;
+}
+
+bool SameMap(const Disparity& a, const Disparity& b) {
+  return a.value.size() == b.value.size() && cv::countNonZero(a.valid != b.valid) == 0 &&
+         cv::countNonZero(a.value != b.value) == 0;
+}
+
+Disparity Reference(const StereoPair& pair, const ParameterSet& params) {
+  return MatcherRegistry::Instance().Create("opencv-bm")->Compute(pair, params);
+}
+
+struct Runs {
+  long prefilter, search, decide;
+};
+
+Runs RunsOf(const FastBm& m) {
+  return {m.stats().prefilter_runs, m.stats().search_runs, m.stats().decide_runs};
+}
+
+#define EXPECT_RUNS(m, p, s, d)               \
+  do {                                        \
+    const Runs r = RunsOf(m);                 \
+    EXPECT_EQ(r.prefilter, p) << "prefilter"; \
+    EXPECT_EQ(r.search, s) << "search";       \
+    EXPECT_EQ(r.decide, d) << "decide";       \
+  } while (0)
+
+TEST(FastBmTest, SharesOpenCvBmsSpecUnderItsOwnName) {
+  FastBm m;
+  const ParameterSpec& bm = MatcherRegistry::Instance().Create("opencv-bm")->Spec();
+  EXPECT_EQ(m.Spec().owner(), "fast-bm");
+  ASSERT_EQ(m.Spec().parameters().size(), bm.parameters().size());
+  for (std::size_t i = 0; i < bm.parameters().size(); ++i) {
+    EXPECT_EQ(m.Spec().parameters()[i].name, bm.parameters()[i].name);
+    EXPECT_EQ(m.Spec().parameters()[i].default_value, bm.parameters()[i].default_value);
+  }
+  EXPECT_EQ(m.Spec().rules().size(), bm.rules().size());
+}
+
+TEST(FastBmTest, DecisionOnlyChangesRerunOnlyStageThree) {
+  FastBm m;
+  ParameterSet v;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 1, 1, 1);
+  for (const auto& [name, value] :
+       std::vector<std::pair<std::string, double>>{{"uniquenessRatio", 30},
+                                                   {"textureThreshold", 200},
+                                                   {"speckleWindowSize", 50},
+                                                   {"speckleRange", 32},
+                                                   {"disp12MaxDiff", 1}}) {
+    v[name] = value;
+    const Disparity d = m.Compute(Pair(), v);
+    EXPECT_TRUE(SameMap(d, Reference(Pair(), v))) << name;
+  }
+  EXPECT_RUNS(m, 1, 1, 6);
+  // preFilterSize is unused with XSOBEL: nothing to redo.
+  v["preFilterSize"] = 21;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 1, 1, 7);
+  // Stage-2 parameters redo the search only.
+  v["blockSize"] = 9;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 1, 2, 8);
+  v["numDisparities"] = 32;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 1, 3, 9);
+  // Stage-1 parameters redo everything.
+  v["preFilterCap"] = 40;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 2, 4, 10);
+  v["preFilterType"] = 0;
+  m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 3, 5, 11);
+  // Back to an earlier setting: both stages come from the cache.
+  v["preFilterType"] = 1;
+  v["uniquenessRatio"] = 5;
+  // preFilterCap 40 takes OpenCV's 32-bit kernel, whose left-right check is not reproducible
+  // (see the parity test): compare without it.
+  v["disp12MaxDiff"] = -1;
+  const Disparity d = m.Compute(Pair(), v);
+  EXPECT_RUNS(m, 3, 5, 12);
+  EXPECT_TRUE(SameMap(d, Reference(Pair(), v)));
+}
+
+TEST(FastBmTest, NewImageContentInvalidatesTheCache) {
+  FastBm m;
+  StereoPair pair = Pair();
+  m.Compute(pair, {});
+  // Same content in new buffers: still cached (the key is the content, not the address).
+  StereoPair copy = pair;
+  copy.left = pair.left.clone();
+  copy.right = pair.right.clone();
+  m.Compute(copy, {});
+  EXPECT_RUNS(m, 1, 1, 2);
+  // One pixel edited in place: a new frame.
+  copy.right.at<uchar>(60, 80) ^= 0x55;
+  const Disparity d = m.Compute(copy, {});
+  EXPECT_RUNS(m, 2, 2, 3);
+  EXPECT_TRUE(SameMap(d, Reference(copy, {})));
+  // A different scene of another size.
+  const StereoPair other = LoadScene("synthetic:width=128,height=96,seed=9");
+  EXPECT_TRUE(SameMap(m.Compute(other, {}), Reference(other, {})));
+  EXPECT_RUNS(m, 3, 3, 4);
+}
+
+// A TBB sweep over uniquenessRatio with one clone per thread, as MatcherPlant runs it: the
+// clones share stages 1-2 (computed once in total) and give exactly the serial maps.
+TEST(FastBmTest, ClonesShareTheCacheAndMatchASerialSweep) {
+  const FastBm prototype;
+  constexpr int kValues = 101;
+  std::vector<Disparity> parallel(kValues);
+  tbb::enumerable_thread_specific<std::unique_ptr<Matcher>> clones(
+      [&prototype] { return prototype.Clone(); });
+  tbb::parallel_for(0, kValues, [&](int u) {
+    parallel[static_cast<std::size_t>(u)] =
+        clones.local()->Compute(Pair(), {{"uniquenessRatio", u}, {"textureThreshold", 20}});
+  });
+  long searches = 0, prefilters = 0;
+  for (const auto& c : clones) {
+    searches += static_cast<const FastBm&>(*c).stats().search_runs;
+    prefilters += static_cast<const FastBm&>(*c).stats().prefilter_runs;
+  }
+  EXPECT_EQ(searches, 1);
+  EXPECT_EQ(prefilters, 1);
+  EXPECT_EQ(prototype.cache()->searches.size(), 1u);
+
+  FastBm serial;
+  for (int u = 0; u < kValues; u += 10) {
+    const ParameterSet v = {{"uniquenessRatio", u}, {"textureThreshold", 20}};
+    const Disparity s = serial.Compute(Pair(), v);
+    EXPECT_TRUE(SameMap(parallel[static_cast<std::size_t>(u)], s)) << "uniquenessRatio " << u;
+    EXPECT_TRUE(SameMap(s, Reference(Pair(), v))) << "uniquenessRatio " << u;
+  }
+}
+
+TEST(FastBmTest, ExposesTheUniquenessMarginOfValidPixels) {
+  FastBm m;
+  const Disparity d = m.Compute(Pair(), {{"uniquenessRatio", 15}});
+  ASSERT_EQ(d.uniqueness_margin.type(), CV_32FC1);
+  ASSERT_EQ(d.uniqueness_margin.size(), d.value.size());
+  long valid = 0;
+  for (int y = 0; y < d.value.rows; ++y) {
+    for (int x = 0; x < d.value.cols; ++x) {
+      const float margin = d.uniqueness_margin.at<float>(y, x);
+      if (d.valid.at<uchar>(y, x) != 0) {
+        ++valid;
+        // Accepted with ratio 15: the runner-up exceeds best + floor(0.15 best) > best.
+        EXPECT_GT(margin, 1.0f) << x << "," << y;
+      } else {
+        EXPECT_EQ(margin, 0.0f) << x << "," << y;
+      }
+    }
+  }
+  EXPECT_GT(valid, 1000);
+  EXPECT_TRUE(Reference(Pair(), {}).uniqueness_margin.empty());
+}
+
+TEST(FastBmTest, ExportsAsOpenCvBm) {
+  FastBm m;
+  const ParameterSet v = {{"blockSize", 9}, {"uniquenessRatio", 7}};
+  const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+  const auto a = m.Ros2Parameters(v), b = bm->Ros2Parameters(v);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].name, b[i].name);
+    EXPECT_EQ(a[i].value, b[i].value);
+  }
+}
+
+TEST(FastBmTest, RejectsWhatOpenCvBmRejects) {
+  FastBm m;
+  EXPECT_ANY_THROW(m.Compute(Pair(), {{"blockSize", 4}}));
+  EXPECT_ANY_THROW(m.Compute(Pair(), {{"blockSize", 121}}));  // >= image height 120.
+  StereoPair colour = Pair();
+  cv::cvtColor(colour.left, colour.left, cv::COLOR_GRAY2BGR);
+  EXPECT_ANY_THROW(m.Compute(colour, {}));
+}
+
+}  // namespace
+}  // namespace stereoloop::matchers
