@@ -89,7 +89,8 @@ PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet
   try {
     Disparity disparity = worker.matcher->Compute(scene.pair, params);
     disparity.roi = scene.roi;
-    const Observation observation(scene.pair, std::move(disparity), scene.horopter);
+    const Observation observation(scene.pair, std::move(disparity), scene.horopter,
+                                  MatchSource{worker.matcher.get(), params});
     std::string undefined;
     for (const auto& m : worker.metrics) {
       result.values.push_back(m.metric->Evaluate(observation));
@@ -155,7 +156,7 @@ int RunSweep(int argc, char** argv) {
   WarnIfSearchRangeTooSmall(pair, spec, widest);
 
   const std::vector<SelectedMetric> metrics =
-      SelectMetrics(options.metrics, pair, scene.roi, scene.horopter);
+      SelectMetrics(options.metrics, pair, scene.roi, scene.horopter, configured.matcher.get());
   if (metrics.empty()) throw InvalidArgument("no metric applies to scene '" + pair.name + "'");
 
   const int threads = options.threads > 0

@@ -10,6 +10,7 @@ int RunMatch(int argc, char** argv);
 int RunSweep(int argc, char** argv);
 int RunTune(int argc, char** argv);
 int RunTrack(int argc, char** argv);
+int RunCompare(int argc, char** argv);
 
 struct Command {
   const char* name;
@@ -25,6 +26,7 @@ inline constexpr Command kCommands[] = {
     {"sweep", "Evaluate metrics over a grid of parameter values (in parallel)", RunSweep},
     {"tune", "Tune matcher parameters in closed loop on one scene; export the best", RunTune},
     {"track", "Adapt matcher parameters online, frame by frame, over a sequence", RunTrack},
+    {"compare", "Run an experiment file's matrix against defaults and a GT oracle", RunCompare},
 };
 
 }  // namespace stereoloop::cli

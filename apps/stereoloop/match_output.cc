@@ -37,7 +37,8 @@ MatchOutput RunAndWriteMatch(const Scene& scene, Matcher& matcher, const std::st
   output.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   disparity.roi = scene.roi;
   output.valid_pixels = disparity.ValidCount();
-  const Observation observation(pair, disparity, scene.horopter);
+  const Observation observation(pair, disparity, scene.horopter,
+                                MatchSource{&matcher, parameters});
 
   Json metric_json = Json::object();
   Json undefined_json = Json::object();

@@ -10,12 +10,15 @@ namespace stereoloop::cli {
 
 std::vector<SelectedMetric> SelectMetrics(const std::vector<std::string>& names,
                                           const StereoPair& pair, const cv::Rect& roi,
-                                          const std::optional<Horopter>& horopter) {
+                                          const std::optional<Horopter>& horopter,
+                                          const Matcher* matcher) {
   Disparity empty;
   empty.value = cv::Mat::zeros(pair.size(), CV_32FC1);
   empty.valid = cv::Mat::zeros(pair.size(), CV_8UC1);
   empty.roi = roi;
-  const Observation probe(pair, std::move(empty), horopter);
+  std::optional<MatchSource> source;
+  if (matcher) source = MatchSource{matcher, {}};
+  const Observation probe(pair, std::move(empty), horopter, source);
   const auto& registry = MetricRegistry::Instance();
   std::vector<SelectedMetric> out;
   if (names.empty()) {

@@ -21,10 +21,13 @@ struct SelectedMetric {
 // applicable to observations of `pair` when `names` is empty. An unknown name throws NotFound
 // listing the known ones; a named metric that is not applicable (a GT metric on a scene without
 // ground truth) throws InvalidArgument with the reason. Applicability is decided on an empty
-// disparity map of the pair, before any matching, so a bad --metric fails fast.
+// disparity map of the pair, before any matching, so a bad --metric fails fast. `matcher` is
+// the matcher whose disparities the metrics will see: metrics that ask it again (lr-consistency)
+// apply only when it is given; the probe never runs it.
 std::vector<SelectedMetric> SelectMetrics(const std::vector<std::string>& names,
                                           const StereoPair& pair, const cv::Rect& roi,
-                                          const std::optional<Horopter>& horopter);
+                                          const std::optional<Horopter>& horopter,
+                                          const Matcher* matcher = nullptr);
 
 // Fresh instances of the same metrics (one set per thread).
 std::vector<SelectedMetric> CloneMetrics(const std::vector<SelectedMetric>& metrics);

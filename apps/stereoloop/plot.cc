@@ -297,4 +297,9 @@ std::string PlotTrack(const TrackPlotRequest& request) {
   return RunPlotScript(kTrackPlotScript, request.csv, request.png, spec.dump());
 }
 
+std::string RunPlot(const std::string& script, const fs::path& input, const fs::path& png,
+                    const std::string& spec_json) {
+  return RunPlotScript(script.c_str(), input, png, spec_json);
+}
+
 }  // namespace stereoloop::cli

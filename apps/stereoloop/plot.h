@@ -57,6 +57,14 @@ struct TrackPlotRequest {
 // Returns like PlotSweep.
 std::string PlotTrack(const TrackPlotRequest& request);
 
+// Runs a plotting script of another command the way the plots above are drawn: `script` is the
+// body that follows the shared preamble (imports, exit 3 without matplotlib, number()), and sees
+// csv_path = `input` (any data file), png_path (a temporary, moved onto `png` on success) and
+// spec = the parsed `spec_json` (keep it small: it travels on the command line). Returns like
+// PlotSweep.
+std::string RunPlot(const std::string& script, const std::filesystem::path& input,
+                    const std::filesystem::path& png, const std::string& spec_json);
+
 // The interpreter PlotSweep runs.
 std::string PythonInterpreter();
 

@@ -186,7 +186,9 @@ Plant::Measurement MatcherPlant::Measure(const std::vector<double>& snapped) con
     }
     return m;
   }
-  const Observation observation(*pair_, std::move(disparity), options_.horopter);
+  // The source lets metrics re-run this matcher (the mirrored pair of lr-consistency).
+  const Observation observation(*pair_, std::move(disparity), options_.horopter,
+                                MatchSource{matcher.get(), params});
   for (auto& nv : EvaluateMetrics(observation, metric_names_)) {
     m.metrics[nv.name] = std::move(nv.value);
   }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,8 +43,11 @@ const Camera& RequireCamera(const StereoPair& pair, const char* what) {
 }  // namespace
 
 Observation::Observation(const StereoPair& pair, Disparity disparity,
-                         std::optional<Horopter> horopter)
-    : pair_(&pair), disparity_(std::move(disparity)), horopter_(std::move(horopter)) {
+                         std::optional<Horopter> horopter, std::optional<MatchSource> source)
+    : pair_(&pair),
+      disparity_(std::move(disparity)),
+      horopter_(std::move(horopter)),
+      source_(std::move(source)) {
   const Disparity& d = disparity_;
   if (d.value.type() != CV_32FC1 || d.valid.type() != CV_8UC1 || d.value.size() != d.valid.size()) {
     throw InvalidArgument(
@@ -164,6 +168,36 @@ const cv::Mat& Observation::GroundTruthMask() const {
   evaluation(roi).copyTo(mask(roi));
   gt_mask_ = mask;
   return gt_mask_;
+}
+
+void Observation::set_source(MatchSource source) {
+  source_ = std::move(source);
+  right_disparity_.reset();
+}
+
+const Disparity& Observation::RightDisparity() const {
+  if (right_disparity_) return *right_disparity_;
+  if (!has_source()) {
+    throw InvalidArgument(
+        "the right view's disparity needs the matcher that produced the left one, and this "
+        "observation of " + SceneText(*pair_) + " has none: build the Observation with a "
+        "MatchSource (the matcher and its parameters)");
+  }
+  // The mirrored, swapped pair: only the images (no camera, no GT: they describe the left view).
+  StereoPair mirrored;
+  mirrored.name = pair_->name.empty() ? std::string("right view (mirrored)")
+                                      : pair_->name + " (right view, mirrored)";
+  cv::flip(pair_->right, mirrored.left, 1);
+  cv::flip(pair_->left, mirrored.right, 1);
+  const std::unique_ptr<Matcher> matcher = source_->matcher->Clone();
+  const Disparity flipped = matcher->Compute(mirrored, source_->parameters);
+  Disparity right;
+  cv::flip(flipped.value, right.value, 1);
+  cv::flip(flipped.valid, right.valid, 1);
+  const cv::Rect roi = EvaluationRoi(disparity_);
+  right.roi = cv::Rect(disparity_.value.cols - roi.x - roi.width, roi.y, roi.width, roi.height);
+  right_disparity_ = std::move(right);
+  return *right_disparity_;
 }
 
 }  // namespace stereoloop

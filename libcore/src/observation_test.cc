@@ -2,13 +2,16 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
 #include "stereoloop/error.h"
+#include "stereoloop/matcher.h"
 
 namespace stereoloop {
 namespace {
@@ -272,6 +275,147 @@ TEST(ObservationTest, DerivedQuantitiesAreComputedOnceAndCached) {
     EXPECT_EQ(second.data, data);  // Not recomputed into a new buffer.
     EXPECT_FALSE(second.empty());
   }
+}
+
+// A brute-force matcher for the mirrored-pair tests: for each pixel, the disparity in
+// [minDisparity, minDisparity + numDisparities) with the least SAD over a 1x5 window; invalid
+// where the window or its match leaves the image. Counts how often it ran and on what.
+class BruteForceMatcher : public Matcher {
+ public:
+  BruteForceMatcher() {
+    Parameter min_d;
+    min_d.name = "minDisparity";
+    min_d.lo = -64;
+    min_d.hi = 64;
+    Parameter num_d;
+    num_d.name = "numDisparities";
+    num_d.lo = 1;
+    num_d.hi = 64;
+    num_d.default_value = 16;
+    spec_ = ParameterSpec("brute-force", {min_d, num_d}, {});
+  }
+  const ParameterSpec& Spec() const override { return spec_; }
+  Disparity Compute(const StereoPair& pair, const ParameterSet& params) override {
+    const ParameterSet v = spec_.Complete(params);
+    const int lo = static_cast<int>(v.at("minDisparity"));
+    const int n = static_cast<int>(v.at("numDisparities"));
+    ++*runs_;
+    last_left_->push_back(pair.left.clone());
+    Disparity d;
+    d.value = cv::Mat::zeros(pair.size(), CV_32FC1);
+    d.valid = cv::Mat::zeros(pair.size(), CV_8UC1);
+    d.roi = cv::Rect(0, 0, pair.size().width, pair.size().height);
+    const int w = pair.size().width;
+    for (int y = 0; y < pair.size().height; ++y) {
+      const uchar* l = pair.left.ptr<uchar>(y);
+      const uchar* r = pair.right.ptr<uchar>(y);
+      for (int x = 2; x + 2 < w; ++x) {
+        int best = -1, best_cost = 1 << 30;
+        for (int k = lo; k < lo + n; ++k) {
+          if (x - k - 2 < 0 || x - k + 2 >= w) continue;
+          int cost = 0;
+          for (int t = -2; t <= 2; ++t) cost += std::abs(l[x + t] - r[x - k + t]);
+          if (cost < best_cost) best_cost = cost, best = k;
+        }
+        if (best_cost == 0) {  // Exact matches only: the tests' textures make them unique.
+          d.value.at<float>(y, x) = static_cast<float>(best);
+          d.valid.at<uchar>(y, x) = 255;
+        }
+      }
+    }
+    return d;
+  }
+  std::unique_ptr<Matcher> Clone() const override {
+    auto clone = std::make_unique<BruteForceMatcher>();
+    clone->runs_ = runs_;
+    clone->last_left_ = last_left_;
+    return clone;
+  }
+  int runs() const { return *runs_; }
+  const std::vector<cv::Mat>& lefts() const { return *last_left_; }
+
+ private:
+  ParameterSpec spec_;
+  std::shared_ptr<int> runs_ = std::make_shared<int>(0);
+  std::shared_ptr<std::vector<cv::Mat>> last_left_ = std::make_shared<std::vector<cv::Mat>>();
+};
+
+// Random texture; the right view is the left shifted so that left x matches right x - d(x):
+// a background at disparity `back` with a block at disparity `front` in columns [fx0, fx1).
+StereoPair LayeredPair(int width, int height, int back, int front, int fx0, int fx1) {
+  cv::RNG rng(7);
+  StereoPair pair;
+  pair.name = "layered";
+  cv::Mat texture_back(height, width + 64, CV_8UC1), texture_front(height, width + 64, CV_8UC1);
+  rng.fill(texture_back, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(texture_front, cv::RNG::UNIFORM, 0, 256);
+  pair.left.create(height, width, CV_8UC1);
+  pair.right.create(height, width, CV_8UC1);
+  // World column u is seen at left x = u and right x = u - d.
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const bool fl = x >= fx0 && x < fx1;
+      pair.left.at<uchar>(y, x) = fl ? texture_front.at<uchar>(y, x) : texture_back.at<uchar>(y, x);
+      // Right pixel x sees the front block when x + front is in [fx0, fx1).
+      const bool fr = x + front >= fx0 && x + front < fx1;
+      pair.right.at<uchar>(y, x) = fr ? texture_front.at<uchar>(y, x + front)
+                                      : texture_back.at<uchar>(y, x + back);
+    }
+  }
+  return pair;
+}
+
+TEST(ObservationTest, RightDisparityNeedsASource) {
+  const StereoPair pair = GreyPair(cv::Size(8, 4));
+  const Observation obs(pair, RandomDisparity(cv::Size(8, 4)));
+  EXPECT_FALSE(obs.has_source());
+  try {
+    obs.RightDisparity();
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("MatchSource"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ObservationTest, RightDisparityIsTheRightViewsDisparityInTheSameSignConvention) {
+  const int back = 4, front = 12, fx0 = 30, fx1 = 50;
+  const StereoPair pair = LayeredPair(80, 3, back, front, fx0, fx1);
+  BruteForceMatcher matcher;
+  const ParameterSet params = {{"minDisparity", 2}, {"numDisparities", 14}};
+  const Disparity left = matcher.Compute(pair, params);
+  // The left matcher finds the layers where they are visible.
+  EXPECT_EQ(left.value.at<float>(1, 40), front);
+  EXPECT_EQ(left.value.at<float>(1, 70), back);
+
+  const Observation obs(pair, left, std::nullopt, MatchSource{&matcher, params});
+  ASSERT_TRUE(obs.has_source());
+  const Disparity& right = obs.RightDisparity();
+  ASSERT_EQ(right.size(), pair.size());
+  // The front block is at right columns [fx0 - front, fx1 - front); the background elsewhere.
+  // Right pixel xr matches left xr + d, so the mirrored run gives positive disparities.
+  for (int xr = fx0 - front + 3; xr < fx1 - front - 3; ++xr) {
+    ASSERT_EQ(right.valid.at<uchar>(1, xr), 255) << xr;
+    EXPECT_EQ(right.value.at<float>(1, xr), front) << xr;
+  }
+  for (int xr = fx1 - front + 3; xr < 70; ++xr) {
+    if (xr + back >= fx0 && xr + back < fx1 + 3) continue;  // Background hidden in the left view.
+    ASSERT_EQ(right.valid.at<uchar>(1, xr), 255) << xr;
+    EXPECT_EQ(right.value.at<float>(1, xr), back) << xr;
+  }
+  // The right view's right border has no match in the left image (xr + d >= width).
+  EXPECT_EQ(right.valid.at<uchar>(1, 79 - 1), 0);
+  // Consistency both ways on the visible background and block.
+  for (int x = 40; x < 45; ++x) {
+    const int d = static_cast<int>(left.value.at<float>(1, x));
+    EXPECT_EQ(right.value.at<float>(1, x - d), d);
+  }
+  // Computed once, on the mirrored swapped pair: its left view is the flipped right image.
+  const int runs = matcher.runs();
+  obs.RightDisparity();
+  EXPECT_EQ(matcher.runs(), runs);
+  cv::Mat flipped;
+  cv::flip(pair.right, flipped, 1);
+  EXPECT_EQ(cv::norm(matcher.lefts().back(), flipped, cv::NORM_INF), 0.0);
 }
 
 }  // namespace

@@ -7,9 +7,18 @@
 
 #include "stereoloop/disparity.h"
 #include "stereoloop/horopter.h"
+#include "stereoloop/matcher.h"
+#include "stereoloop/parameter.h"
 #include "stereoloop/stereo_pair.h"
 
 namespace stereoloop {
+
+// The matcher run that produced an observation's disparity, so that metrics can run it again
+// (e.g. on the mirrored pair for a genuine left-right check).
+struct MatchSource {
+  const Matcher* matcher = nullptr;  // Not owned; must outlive the Observation. Only Clone()d.
+  ParameterSet parameters;           // The parameters of the run (missing ones: defaults).
+};
 
 // Derived quantities are computed lazily on first use and cached, so ten metrics that all need
 // the horopter mask segment the image once. Not thread-safe: use one Observation per thread.
@@ -18,13 +27,19 @@ class Observation {
  public:
   // Without a horopter, the segmentation band is every valid disparity (the whole search range).
   Observation(const StereoPair& pair, Disparity disparity,
-              std::optional<Horopter> horopter = std::nullopt);
+              std::optional<Horopter> horopter = std::nullopt,
+              std::optional<MatchSource> source = std::nullopt);
 
   const StereoPair& pair() const { return *pair_; }
   const Disparity& disparity() const { return disparity_; }
   const std::optional<Horopter>& horopter() const { return horopter_; }
   bool has_ground_truth() const { return pair_->ground_truth.has_value(); }
   bool has_camera() const { return pair_->camera.has_value(); }
+  // The matcher run behind the disparity, when the caller gave it (see MatchSource).
+  const std::optional<MatchSource>& source() const { return source_; }
+  bool has_source() const { return source_.has_value() && source_->matcher != nullptr; }
+  // Sets the source (clears a right disparity computed from an earlier one).
+  void set_source(MatchSource source);
 
   // Valid pixels inside the evaluation ROI, CV_8UC1 (255 = valid), full image size.
   const cv::Mat& ValidMask() const;
@@ -38,11 +53,21 @@ class Observation {
   // Ground-truth pixels inside the ROI that GT metrics count (GroundTruth::EvaluationMask()).
   // Throws InvalidArgument when the pair has no ground truth.
   const cv::Mat& GroundTruthMask() const;
+  // The right view's disparity in the same sign convention (right pixel xr matches left pixel
+  // xr + d), from a Clone() of the source matcher with the same parameters on the swapped,
+  // horizontally mirrored pair (mirrored right image as the left view, mirrored left as the
+  // right), mirrored back. Mirroring maps a right-view disparity d onto a positive left-view
+  // disparity d of the mirrored pair, so minDisparity and numDisparities keep their meaning and
+  // range. The ROI is the left disparity's, mirrored. Computed once; throws InvalidArgument when
+  // there is no source, and whatever the matcher throws.
+  const Disparity& RightDisparity() const;
 
  private:
   const StereoPair* pair_;
   Disparity disparity_;
   std::optional<Horopter> horopter_;
+  std::optional<MatchSource> source_;
+  mutable std::optional<Disparity> right_disparity_;
   mutable cv::Mat valid_mask_, depth_, points_, horopter_mask_, gt_mask_;
 };
 
