@@ -19,4 +19,4 @@ target_include_directories(stereoloop_core
 target_link_libraries(stereoloop_core
   PUBLIC OpenCV::core
   PRIVATE OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d Eigen3::Eigen TBB::tbb
-          nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+          nlohmann_json::nlohmann_json yaml-cpp ${CMAKE_DL_LIBS})

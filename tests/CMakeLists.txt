@@ -31,3 +31,12 @@ gtest_discover_tests(stereoloop_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "STEREOLOOP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# The installed package from the outside: install into a fresh prefix, build examples/embed
+# against it, run it (about 30 s; needs the whole build, including the plugin module).
+add_test(NAME install_and_embed_example
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
+          "-DPYTHON=$<$<TARGET_EXISTS:stereoloop_python>:${STEREOLOOP_PYTHON_EXECUTABLE}>"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example_test.cmake)
+set_tests_properties(install_and_embed_example PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

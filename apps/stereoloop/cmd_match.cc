@@ -8,6 +8,7 @@
 #include "match_output.h"
 #include "matcher_options.h"
 #include "metric_selection.h"
+#include "parameter_config.h"
 #include "scene_options.h"
 #include "stereoloop/io.h"
 
@@ -51,6 +52,12 @@ int RunMatch(int argc, char** argv) {
       ->allow_extra_args(false);
   app.add_option("--out", options.out, "Output folder (created)");
   ParseArguments(app, argc, argv);
+  if (!options.matcher.config.empty()) {
+    // A stereoloop config also names the scene and the horopter; flags given win.
+    const ParameterConfig config =
+        ReadParameterConfig(options.matcher.config, options.matcher.matcher);
+    if (config.run) ApplyRunConfigToScene(*config.run, app, &options.scene);
+  }
   std::string error;
   RequireValid(options.IsValid(&error), error);
 
@@ -64,7 +71,7 @@ int RunMatch(int argc, char** argv) {
   WarnIfSearchRangeTooSmall(pair, spec, configured.parameters);
 
   const std::vector<SelectedMetric> metrics =
-      SelectMetrics(options.metrics, pair, scene.roi, scene.horopter);
+      SelectMetrics(options.metrics, pair, scene.roi, scene.horopter, configured.matcher.get());
 
   const MatchOutput output = RunAndWriteMatch(scene, *configured.matcher, configured.name,
                                               configured.parameters, metrics, out_dir);

@@ -11,11 +11,13 @@
 #include "loop_options.h"
 #include "match_output.h"
 #include "matcher_options.h"
+#include "parameter_config.h"
 #include "metric_selection.h"
 #include "plot.h"
 #include "progress.h"
 #include "ros2_yaml.h"
 #include "scene_options.h"
+#include "stereoloop/config.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
 #include "stereoloop/summary.h"
@@ -90,6 +92,38 @@ std::string BoxText(const ParameterSpec& spec, const std::vector<Actuator>& actu
   return out;
 }
 
+// best_config.yaml: the run as it went (the resolved objective with its constraints, the controller
+// and its options, budget, seed, horopter, camera, scene) with every parameter at the best.
+RunConfig BestConfig(const TuneOptions& options, const std::string& matcher,
+                     const ParameterSet& best, const Loop& loop, const Scene& scene,
+                     const PlantBudget& budget) {
+  RunConfig c;
+  c.matcher = matcher;
+  c.parameters = best;
+  for (const auto& a : loop.actuators) c.actuators.push_back({a.name, a.lo, a.hi});
+  c.objective = loop.objective.ToString();
+  for (const auto& k : loop.objective.constraints()) c.constraints.push_back(k.ToString());
+  if (loop.objective.penalty_weight() != Objective::kDefaultPenaltyWeight) {
+    c.penalty_weight = loop.objective.penalty_weight();
+  }
+  c.controller = loop.controller_name;
+  c.controller_options = loop.controller_options;
+  c.max_evaluations = budget.max_evaluations;
+  c.time_limit_seconds = budget.time_limit_seconds;
+  c.threads = budget.threads;
+  c.seed = options.loop.seed;
+  if (scene.horopter) {
+    if (scene.horopter->zmin_m && scene.horopter->zmax_m) {
+      c.horopter_m = std::make_pair(*scene.horopter->zmin_m, *scene.horopter->zmax_m);
+    } else {
+      c.horopter_px = std::make_pair(scene.horopter->dmin_px, scene.horopter->dmax_px);
+    }
+  }
+  c.camera = scene.pair.camera;
+  c.scene = options.scene.scene;
+  return c;
+}
+
 }  // namespace
 
 int RunTune(int argc, char** argv) {
@@ -97,7 +131,8 @@ int RunTune(int argc, char** argv) {
   CLI::App app{
       "Tune matcher parameters in closed loop: the controller moves the --actuator "
       "parameters to minimise the objective on one scene. Writes into --out: "
-      "result.json, trace.csv, convergence.png, best_opencv.yaml, best_ros2.yaml and the "
+      "result.json, trace.csv, convergence.png, best_config.yaml (the whole run at the best "
+      "parameters; read it back with --config), best_opencv.yaml, best_ros2.yaml and the "
       "files of 'stereoloop match' at the best parameters.",
       "stereoloop tune"};
   options.scene.AddFlags(&app);
@@ -106,6 +141,18 @@ int RunTune(int argc, char** argv) {
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw convergence.png");
   ParseArguments(app, argc, argv);
+  if (!options.matcher.config.empty()) {
+    // A stereoloop config (e.g. an earlier run's best_config.yaml) fills in the flags not given:
+    // flags > config file > --preset > built-in defaults.
+    const ParameterConfig config =
+        ReadParameterConfig(options.matcher.config, options.matcher.matcher);
+    if (config.run) {
+      ApplyRunConfigToScene(*config.run, app, &options.scene);
+      RunConfig run = *config.run;
+      if (!options.matcher.matcher.empty()) run.matcher = options.matcher.matcher;
+      ApplyRunConfigToLoop(run, options.matcher.config, app, &options.loop);
+    }
+  }
   std::string error;
   RequireValid(options.IsValid(&error), error);
 
@@ -214,7 +261,11 @@ int RunTune(int argc, char** argv) {
       std::cerr << "note: no best_ros2.yaml: " << configured.name
                 << " has no ROS 2 stereo_image_proc mapping\n";
     }
-    const std::vector<SelectedMetric> metrics = SelectMetrics({}, pair, scene.roi, scene.horopter);
+    WriteConfig(BestConfig(options, configured.name, best, loop, scene, budget),
+                out_dir / "best_config.yaml");
+    written.push_back("best_config.yaml");
+    const std::vector<SelectedMetric> metrics =
+        SelectMetrics({}, pair, scene.roi, scene.horopter, configured.matcher.get());
     const MatchOutput match =
         RunAndWriteMatch(scene, *configured.matcher, configured.name, best, metrics, out_dir);
     written.insert(written.end(), match.written.begin(), match.written.end());

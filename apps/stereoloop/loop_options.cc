@@ -8,6 +8,7 @@
 #include "metric_selection.h"
 #include "presets.h"
 #include "stereoloop/error.h"
+#include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
 
 namespace stereoloop::cli {
@@ -141,7 +142,8 @@ LoopRequest PrepareLoop(const LoopOptions& options, LoopOptions::Mode mode) {
   std::vector<std::string> constraints = options.constraints;
   if (!options.objective.empty()) {
     request.objective = Objective::Parse(options.objective, constraints);
-    request.objective_source = "--objective";
+    request.objective_source =
+        options.objective_origin.empty() ? "--objective" : options.objective_origin;
   } else if (preset && !preset->objective.empty()) {
     constraints.insert(constraints.begin(), preset->constraints.begin(), preset->constraints.end());
     request.objective = Objective::Parse(preset->objective, constraints);
@@ -152,7 +154,47 @@ LoopRequest PrepareLoop(const LoopOptions& options, LoopOptions::Mode mode) {
     Objective::Parse(kDefaultObjectiveMetric, constraints);
   }
   request.constraints = constraints;
+  request.penalty_weight = options.penalty_weight;
   return request;
+}
+
+void ApplyRunConfigToLoop(const RunConfig& config, const std::string& file, const CLI::App& app,
+                          LoopOptions* options) {
+  const auto given = [&app](const char* flag) { return app.count(flag) > 0; };
+  if (!given("--actuator") && !config.actuators.empty()) {
+    const auto matcher = MatcherRegistry::Instance().Create(config.matcher);
+    options->actuators.clear();
+    for (const auto& a : config.actuators) options->actuators.push_back(a.ToText(matcher->Spec()));
+  }
+  if (!given("--objective") && !config.objective.empty()) {
+    options->objective = config.objective;
+    options->objective_origin = "--config " + file;
+  }
+  if (!given("--constraint") && !config.constraints.empty()) {
+    options->constraints = config.constraints;
+  }
+  if (config.penalty_weight) options->penalty_weight = config.penalty_weight;
+  if (!given("--controller") && !config.controller.empty()) options->controller = config.controller;
+  const std::string in_effect =
+      !options->controller.empty() ? options->controller : std::string(kDefaultController);
+  if (!config.controller_options.empty() && in_effect == config.controller) {
+    std::map<std::string, std::string> merged = config.controller_options;
+    std::map<std::string, std::string> flags;
+    try {
+      flags = ParseOptionList(options->options);
+    } catch (const InvalidArgument& e) {
+      throw UsageError(e.what());
+    }
+    for (const auto& [key, value] : flags) merged[key] = value;
+    options->options.clear();
+    for (const auto& [key, value] : merged) options->options.push_back(key + "=" + value);
+  }
+  if (!given("--budget") && config.max_evaluations) options->budget = *config.max_evaluations;
+  if (!given("--time-limit") && config.time_limit_seconds) {
+    options->time_limit = *config.time_limit_seconds;
+  }
+  if (!given("--threads") && config.threads) options->threads = *config.threads;
+  if (!given("--seed") && config.seed) options->seed = *config.seed;
 }
 
 std::vector<std::string> GroundTruthMetrics(const Scene& scene) {
@@ -192,11 +234,23 @@ Loop BuildLoop(LoopRequest request, const Scene& scene, const ConfiguredMatcher&
                        ? Objective::Parse(kDefaultObjectiveMetric, request.constraints)
                        : std::move(*request.objective);
   loop.objective_source = default_objective ? "default" : std::move(request.objective_source);
+  if (request.penalty_weight) loop.objective.set_penalty_weight(*request.penalty_weight);
   const auto make_plant = [&] {
     return std::make_unique<MatcherPlant>(scene.pair, matcher.matcher->Clone(), matcher.parameters,
                                           loop.actuators, loop.objective, plant_options);
   };
   loop.plant = make_plant();
+  // The start point must be a legal parameter set: a rule broken by fixed parameters (SGBM's
+  // P2 > P1 with P2 left at its default, say) would make every point of the search degenerate.
+  try {
+    spec.CheckValid(loop.plant->ToParameters(loop.plant->DefaultPoint()), scene.pair.size());
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("the start point of the search is not a legal parameter "
+                                      "set: ") +
+                          e.what() +
+                          "; change the fixed values with --set, or make one of them an "
+                          "--actuator");
+  }
   std::string why;
   if (!loop.controller->IsValid(*loop.plant, &why)) {
     throw InvalidArgument("controller '" + loop.controller_name + "' cannot run this loop: " + why);
@@ -227,6 +281,7 @@ Loop BuildLoop(LoopRequest request, const Scene& scene, const ConfiguredMatcher&
       std::cerr << "warning: " << loop.objective_note << "\n";
     }
     loop.objective = Objective::Parse(kDefaultObjectiveMetric, constraints);
+    if (request.penalty_weight) loop.objective.set_penalty_weight(*request.penalty_weight);
     loop.plant = make_plant();
   }
   return loop;

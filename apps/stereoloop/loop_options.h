@@ -18,6 +18,7 @@
 #include "json_output.h"
 #include "matcher_options.h"
 #include "scene_options.h"
+#include "stereoloop/config.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/matcher_plant.h"
 #include "stereoloop/objective.h"
@@ -63,12 +64,23 @@ struct LoopOptions {
   std::uint64_t seed = 1;
   // tune only. --threads N: workers for batch evaluations, >= 0; 0 = all cores.
   int threads = 0;
+  // From a --config file only (no flag): the objective's penalty weight (> 0), and where the
+  // objective came from ("--config FILE") for reports.
+  std::optional<double> penalty_weight;
+  std::string objective_origin;
 
   void AddFlags(CLI::App* app, Mode mode);
   // Flag syntax only (no registry, no file): budget, time limit, threads, the form of
   // actuators, options, objective and constraints.
   bool IsValid(std::string* error) const;
 };
+
+// The loop keys of a stereoloop config under the flags (`app` tells which were given): actuators,
+// objective, constraints, controller, budget, time limit, threads and seed fill in the flags
+// not given; the file's controller_options apply when its controller is the one in effect, with
+// --option keys over them one by one. The matcher must be registered (for the actuator boxes).
+void ApplyRunConfigToLoop(const RunConfig& config, const std::string& file, const CLI::App& app,
+                          LoopOptions* options);
 
 // The loop as asked for, resolved before any scene is loaded.
 struct LoopRequest {
@@ -81,6 +93,7 @@ struct LoopRequest {
   std::optional<Objective> objective;
   std::vector<std::string> constraints;  // Extra --constraint texts.
   std::string objective_source;          // "--objective" or "preset NAME"; empty for the default.
+  std::optional<double> penalty_weight;  // From a config; absent = the objective's default.
 };
 
 // Applies the preset and defaults, creates the controller (NotFound listing the known ones) and

@@ -13,7 +13,8 @@ namespace stereoloop::cli {
 void MatcherOptions::AddFlags(CLI::App* app) {
   app->add_option("--matcher", matcher, "Matcher name, e.g. opencv-bm (see 'stereoloop plugins')");
   app->add_option("--config", config,
-                  "YAML parameter file: {matcher: NAME, parameters: {...}} or an OpenCV "
+                  "stereoloop config file (e.g. a tune's best_config.yaml: matcher, parameters, "
+                  "loop, horopter, scene; flags given explicitly win over it) or an OpenCV "
                   "StereoBM/StereoSGBM file (cv::Algorithm::save)");
   app->add_option("--set", set, "Parameter NAME=VALUE over the defaults and --config; repeatable")
       ->allow_extra_args(false);
@@ -38,7 +39,7 @@ bool MatcherOptions::IsValid(std::string* error) const {
 
 ConfiguredMatcher ConfigureMatcher(const MatcherOptions& options) {
   std::optional<ParameterConfig> config;
-  if (!options.config.empty()) config = ReadParameterConfig(options.config);
+  if (!options.config.empty()) config = ReadParameterConfig(options.config, options.matcher);
 
   ConfiguredMatcher out;
   out.name = options.matcher;

@@ -16,8 +16,9 @@ namespace stereoloop::cli {
 struct MatcherOptions {
   // --matcher: registered matcher name (see `stereoloop plugins`); may come from --config.
   std::string matcher;
-  // --config: YAML file of parameters (stereoloop or OpenCV FileStorage style), applied over the
-  // matcher's defaults.
+  // --config: a stereoloop config file (stereoloop/config.h) or an OpenCV FileStorage file; its
+  // parameters apply over the matcher's defaults (and its loop and scene keys under the flags,
+  // see parameter_config.h).
   std::string config;
   // --set NAME=VALUE, repeatable, applied after --config in order (a later one wins).
   std::vector<std::string> set;

@@ -1,5 +1,6 @@
 #include "parameter_config.h"
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -7,6 +8,8 @@
 
 #include "cli_common.h"
 #include "stereoloop/error.h"
+#include "stereoloop/matcher.h"
+#include "stereoloop/registry.h"
 
 namespace fs = std::filesystem;
 
@@ -62,7 +65,7 @@ void ReadParameterMap(const YAML::Node& map, const fs::path& file, ParameterConf
 
 }  // namespace
 
-ParameterConfig ReadParameterConfig(const fs::path& file) {
+ParameterConfig ReadParameterConfig(const fs::path& file, const std::string& matcher_hint) {
   std::string text = ReadWholeFile(file);
   // FileStorage writes the non-standard directive "%YAML:1.0", which yaml-cpp rejects.
   const bool opencv_directive = text.rfind("%YAML:", 0) == 0;
@@ -90,20 +93,21 @@ ParameterConfig ReadParameterConfig(const fs::path& file) {
     ReadParameterMap(root, file, &config, /*opencv_style=*/true);
     return config;
   }
-  for (const auto& item : root) {
-    const std::string key = item.first.as<std::string>();
-    if (key == "matcher") {
-      config.matcher = ScalarOf(item.second, file, key);
-    } else if (key == "parameters") {
-      if (!item.second.IsMap()) {
-        throw IoError("--config '" + file.string() + "': 'parameters' must be a map NAME: VALUE");
-      }
-      ReadParameterMap(item.second, file, &config, /*opencv_style=*/false);
-    } else {
-      throw IoError("--config '" + file.string() + "': unknown key '" + key +
-                    "' (known: matcher, parameters)");
+  // stereoloop's own file: the whole configuration, checked against the registries.
+  RunConfig run = ParseConfig(text, "--config '" + file.string() + "'", matcher_hint,
+                              /*check=*/false);
+  RunConfig checked = run;
+  if (checked.matcher.empty()) checked.matcher = matcher_hint;
+  if (!checked.matcher.empty()) CheckConfig(checked, "--config '" + file.string() + "'");
+  config.matcher = run.matcher;
+  if (!run.parameters.empty()) {
+    const auto matcher = MatcherRegistry::Instance().Create(checked.matcher);
+    for (const auto& p : matcher->Spec().parameters()) {
+      const auto it = run.parameters.find(p.name);
+      if (it != run.parameters.end()) config.values.emplace_back(p.name, p.Format(it->second));
     }
   }
+  config.run = std::move(run);
   return config;
 }
 
@@ -123,6 +127,24 @@ void ApplyParameterConfig(const ParameterConfig& config, const std::string& matc
       throw InvalidArgument("--config '" + config.file.string() + "': key '" + key + "': " +
                             e.what());
     }
+  }
+}
+
+namespace {
+
+std::string Band(const std::pair<double, double>& band) {
+  char buf[80];
+  std::snprintf(buf, sizeof buf, "%.17g:%.17g", band.first, band.second);
+  return buf;
+}
+
+}  // namespace
+
+void ApplyRunConfigToScene(const RunConfig& config, const CLI::App& app, SceneOptions* scene) {
+  if (!scene->HasSource() && !config.scene.empty()) scene->scene = config.scene;
+  if (app.count("--horopter-m") == 0 && app.count("--horopter-px") == 0) {
+    if (config.horopter_px) scene->horopter_px = Band(*config.horopter_px);
+    if (config.horopter_m) scene->horopter_m = Band(*config.horopter_m);
   }
 }
 

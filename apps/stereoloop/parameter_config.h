@@ -1,8 +1,13 @@
 // Reading matcher parameters from a YAML file (--config).
 //
 // Two styles are accepted:
-//  - stereoloop's own:   matcher: opencv-bm
+//  - stereoloop's own configuration file (stereoloop/config.h, every key in docs/embedding.md):
+//                        matcher: opencv-bm
 //                        parameters: {blockSize: 21, uniquenessRatio: 15}
+//                        actuators: ..., objective: ..., controller: ..., horopter: ...
+//    Its loop and scene keys are applied by ApplyRunConfig* below, under the command line:
+//    a flag given explicitly wins over the file, the file over a --preset, the preset over the
+//    built-in defaults.
 //  - OpenCV FileStorage, as written by cv::StereoBM::write or cv::Algorithm::save:
 //                        %YAML:1.0
 //                        ---
@@ -19,6 +24,12 @@
 #include <utility>
 #include <vector>
 
+#include <optional>
+
+#include <CLI/CLI.hpp>
+
+#include "scene_options.h"
+#include "stereoloop/config.h"
 #include "stereoloop/parameter.h"
 
 namespace stereoloop::cli {
@@ -30,10 +41,19 @@ struct ParameterConfig {
   std::string matcher;
   // Parameter names and their text values, in file order.
   std::vector<std::pair<std::string, std::string>> values;
+  // The whole configuration when the file is in stereoloop's own style (not OpenCV's).
+  std::optional<RunConfig> run;
 };
 
-// Reads and checks the file's structure; throws IoError naming the file and the offending key.
-ParameterConfig ReadParameterConfig(const std::filesystem::path& file);
+// Reads and checks the file; throws IoError / NotFound / InvalidArgument naming the file, the
+// offending key and the reason. `matcher_hint` (--matcher) parses the parameters of a stereoloop
+// file that names no matcher.
+ParameterConfig ReadParameterConfig(const std::filesystem::path& file,
+                                    const std::string& matcher_hint = "");
+
+// Scene keys of a stereoloop config under the flags: `scene` when neither --scene nor
+// --left/--right was given, `horopter` when neither --horopter-m nor --horopter-px was.
+void ApplyRunConfigToScene(const RunConfig& config, const CLI::App& app, SceneOptions* scene);
 
 // Applies the config's values onto `params` through `spec` (unknown key: NotFound naming the file,
 // the key and the known parameters; unparsable value: InvalidArgument naming file and key).

@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <mutex>
 #include <set>
@@ -107,6 +108,50 @@ std::vector<fs::path> LoadPluginModules(const std::string& search_path, bool str
     }
   }
   return loaded;
+}
+
+namespace {
+
+std::atomic<bool>& BuiltinsFlag() {
+  static std::atomic<bool> linked{false};
+  return linked;
+}
+
+}  // namespace
+
+void NoteBuiltinsLinked() { BuiltinsFlag() = true; }
+bool BuiltinsLinked() { return BuiltinsFlag(); }
+
+fs::path DefaultPluginFolder() {
+  Dl_info info;
+  // Any function of libcore locates the library file it lives in.
+  if (dladdr(reinterpret_cast<void*>(&DefaultPluginFolder), &info) == 0 ||
+      info.dli_fname == nullptr) {
+    return {};
+  }
+  std::error_code ec;
+  fs::path library = fs::weakly_canonical(fs::path(info.dli_fname), ec);
+  if (ec) library = fs::path(info.dli_fname);
+  return library.parent_path() / "stereoloop" / "plugins";
+}
+
+void LoadDefaultPluginModules() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    const fs::path folder = DefaultPluginFolder();
+    std::error_code ec;
+    if (!folder.empty() && fs::is_directory(folder, ec)) {
+      std::vector<fs::path> modules;
+      for (const auto& entry : fs::directory_iterator(folder, ec)) {
+        if (!entry.is_regular_file() || entry.path().extension() != ".so") continue;
+        if (entry.path().filename() == kBuiltinsModuleName && BuiltinsLinked()) continue;
+        modules.push_back(entry.path());
+      }
+      std::sort(modules.begin(), modules.end());
+      for (const auto& m : modules) LoadPluginModule(m);
+    }
+  });
+  LoadPluginModulesFromEnvironment();
 }
 
 void LoadPluginModulesFromEnvironment() {

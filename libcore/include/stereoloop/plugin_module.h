@@ -29,6 +29,25 @@ std::vector<std::filesystem::path> LoadPluginModules(const std::string& search_p
 // LoadPluginModules(getenv("STEREOLOOP_PLUGIN_PATH")), once per process; no-op when unset.
 void LoadPluginModulesFromEnvironment();
 
+// The folder installed plugin modules live in: <folder of libstereoloop.so>/stereoloop/plugins
+// (so <prefix>/lib/stereoloop/plugins after `cmake --install`, <build>/lib/stereoloop/plugins in
+// a build tree). Found through dladdr on libcore itself, so it moves with the installation.
+std::filesystem::path DefaultPluginFolder();
+
+// Once per process: loads every module of DefaultPluginFolder() (a missing folder is no error),
+// then LoadPluginModulesFromEnvironment(). The built-in plugins' own module
+// (kBuiltinsModuleName) is skipped when the built-ins are already linked into the program (the
+// stereoloop CLI and test binary link them statically), so nothing registers twice. Called by
+// AdaptiveMatcher and the config reader; programs that use the registries directly call it first.
+void LoadDefaultPluginModules();
+
+// File name of the module that carries the built-in matchers, metrics, scenes and controllers.
+inline constexpr const char* kBuiltinsModuleName = "stereoloop-builtins.so";
+
+// Called by a static registrar of the built-ins; true afterwards.
+void NoteBuiltinsLinked();
+bool BuiltinsLinked();
+
 }  // namespace stereoloop
 
 #define STEREOLOOP_PLUGIN_MODULE()                                  \

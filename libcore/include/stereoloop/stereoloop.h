@@ -1,7 +1,9 @@
 // Umbrella header of the stereoloop core library.
 #pragma once
 
+#include "stereoloop/adaptive_matcher.h"
 #include "stereoloop/camera.h"
+#include "stereoloop/config.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/disparity.h"
 #include "stereoloop/error.h"

@@ -1,0 +1,301 @@
+#include "stereoloop/adaptive_matcher.h"
+
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "stereoloop/error.h"
+#include "stereoloop/observation.h"
+#include "stereoloop/plugin_module.h"
+#include "stereoloop/registry.h"
+
+namespace stereoloop {
+
+namespace {
+
+// The defaults of `stereoloop tune` (apps/stereoloop/loop_options.h), repeated here since the
+// library does not depend on the CLI.
+constexpr const char* kDefaultController = "es";
+constexpr const char* kDefaultActuator = "uniquenessRatio";
+constexpr const char* kDefaultObjective = "p8-entropy";
+constexpr double kDefaultVoxelFraction = 0.5;
+// Weight of the newest sample in the running estimate of the adaptation time.
+constexpr double kEstimateWeight = 0.2;
+
+using Clock = std::chrono::steady_clock;
+
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+std::string Where(const std::string& key) { return "AdaptiveMatcher: key '" + key + "': "; }
+
+}  // namespace
+
+AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
+  LoadDefaultPluginModules();
+  CheckConfig(config_, "AdaptiveMatcher config");
+  matcher_ = MatcherRegistry::Instance().Create(config_.matcher);
+  const ParameterSpec& spec = matcher_->Spec();
+
+  if (config_.actuators.empty()) {
+    actuators_.push_back(Actuator::Parse(kDefaultActuator, spec));
+  } else {
+    for (const auto& a : config_.actuators) actuators_.push_back(Actuator::Parse(a.ToText(spec), spec));
+  }
+  default_objective_ = config_.objective.empty();
+  objective_ = Objective::Parse(default_objective_ ? kDefaultObjective : config_.objective,
+                                config_.constraints);
+  if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
+
+  controller_name_ = config_.controller.empty() ? kDefaultController : config_.controller;
+  controller_ = ControllerRegistry::Instance().Create(controller_name_);
+  controller_->SetOptions(config_.controller_options);
+  if (config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive && !controller_->SupportsOnline()) {
+    throw InvalidArgument(Where("controller") + "'" + controller_name_ +
+                          "' has no online mode (Start/Step), which adaptive mode needs; use es "
+                          "or set adaptive.mode: fixed");
+  }
+
+  if (config_.horopter_px) {
+    horopter_ = Horopter::FromPixels(config_.horopter_px->first, config_.horopter_px->second);
+  } else if (config_.horopter_m) {
+    if (!config_.camera) {
+      throw InvalidArgument(Where("horopter") + "a horopter in metres needs the camera; add "
+                            "camera: {focal_px, baseline_m, ...} or give dmin_px/dmax_px");
+    }
+    horopter_ = Horopter::FromMetres(config_.horopter_m->first, config_.horopter_m->second,
+                                     *config_.camera);
+  }
+
+  // The plant provides the actuators' normalisation and lattice (it measures nothing here); its
+  // construction also checks the fixed values and that no metric needs ground truth, which
+  // frames from a camera do not have.
+  placeholder_.name = "frames";
+  MatcherPlant::Options plant_options;
+  plant_options.horopter = horopter_;
+  plant_options.budget.max_evaluations = 1;
+  try {
+    plant_ = std::make_unique<MatcherPlant>(placeholder_, matcher_->Clone(), config_.parameters,
+                                            actuators_, objective_, plant_options);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("AdaptiveMatcher: ") + e.what());
+  }
+  std::string why;
+  if (!controller_->IsValid(*plant_, &why)) {
+    throw InvalidArgument(Where("controller_options") + "controller '" + controller_name_ +
+                          "' cannot run this loop: " + why);
+  }
+
+  const bool adaptive = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive;
+  if (adaptive) metric_names_ = objective_.MetricNames();
+  if (adaptive && default_objective_) metric_names_.push_back("voxel-count");
+  for (const auto& m : config_.adaptive.metrics) {
+    bool have = false;
+    for (const auto& n : metric_names_) have = have || n == m;
+    if (!have) metric_names_.push_back(m);
+  }
+  for (const auto& m : metric_names_) {
+    auto metric = MetricRegistry::Instance().Create(m);
+    if (metric->Info().needs_ground_truth) {
+      throw InvalidArgument(Where("adaptive.metrics") + "metric '" + m +
+                            "' needs ground truth, which camera frames do not have");
+    }
+    metrics_.push_back(std::move(metric));
+  }
+  Start();
+}
+
+AdaptiveMatcher::~AdaptiveMatcher() = default;
+
+std::unique_ptr<AdaptiveMatcher> AdaptiveMatcher::FromFile(const std::filesystem::path& file) {
+  LoadDefaultPluginModules();
+  return std::make_unique<AdaptiveMatcher>(ReadConfig(file));
+}
+
+void AdaptiveMatcher::Start() {
+  const std::vector<double> x0 = plant_->DefaultPoint();
+  x_ = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive ? controller_->Start(*plant_, x0)
+                                                                : x0;
+  current_ = plant_->ToParameters(x_);
+  last_good_.clear();
+  size_ = cv::Size();
+  if (default_objective_) {
+    objective_ = Objective::Parse(kDefaultObjective, config_.constraints);
+    if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
+  }
+  frame_ = AdaptiveFrame();
+  stats_ = AdaptiveStats();
+  sum_total_ms_ = 0.0;
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  snapshot_parameters_ = current_;
+  snapshot_metrics_.clear();
+  snapshot_stats_ = stats_;
+}
+
+void AdaptiveMatcher::Reset() { Start(); }
+
+const cv::Mat& AdaptiveMatcher::Grey(const cv::Mat& image, cv::Mat* buffer,
+                                     const char* which) const {
+  if (image.empty()) throw InvalidArgument(std::string("AdaptiveMatcher: the ") + which +
+                                           " image is empty");
+  if (image.type() == CV_8UC1) return image;
+  if (image.type() == CV_8UC3) {
+    cv::cvtColor(image, *buffer, cv::COLOR_BGR2GRAY);  // Reuses the buffer at the same size.
+    return *buffer;
+  }
+  if (image.type() == CV_8UC4) {
+    cv::cvtColor(image, *buffer, cv::COLOR_BGRA2GRAY);
+    return *buffer;
+  }
+  throw InvalidArgument(std::string("AdaptiveMatcher: the ") + which +
+                        " image must be 8-bit grey (CV_8UC1) or BGR (CV_8UC3), got type " +
+                        std::to_string(image.type()));
+}
+
+void AdaptiveMatcher::Measure(const Observation& observation, AdaptiveFrame* frame) {
+  for (std::size_t i = 0; i < metrics_.size(); ++i) {
+    std::string why;
+    if (!metrics_[i]->Applicable(observation, &why)) {
+      frame->metrics[metric_names_[i]] = MetricValue::Undefined("not applicable: " + why);
+      continue;
+    }
+    frame->metrics[metric_names_[i]] = metrics_[i]->Evaluate(observation);
+  }
+}
+
+const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
+  const Clock::time_point t0 = Clock::now();
+  const cv::Mat& l = Grey(left, &grey_left_, "left");
+  const cv::Mat& r = Grey(right, &grey_right_, "right");
+  if (l.size() != r.size()) {
+    throw InvalidArgument("AdaptiveMatcher: left and right differ in size (" +
+                          std::to_string(l.cols) + "x" + std::to_string(l.rows) + " vs " +
+                          std::to_string(r.cols) + "x" + std::to_string(r.rows) + ")");
+  }
+  if (!size_.empty() && l.size() != size_) {
+    throw InvalidArgument("AdaptiveMatcher: the frame size changed from " +
+                          std::to_string(size_.width) + "x" + std::to_string(size_.height) +
+                          " to " + std::to_string(l.cols) + "x" + std::to_string(l.rows) +
+                          "; call Reset() first");
+  }
+  pair_.left = l;
+  pair_.right = r;
+  pair_.camera = config_.camera;
+  if (size_.empty()) {
+    pair_.name = "frames";
+    // The configured start point must suit the image (e.g. blockSize <= height); later points
+    // that break a rule are handled per frame.
+    matcher_->Spec().CheckValid(current_, l.size());
+    size_ = l.size();
+  }
+
+  AdaptiveFrame& f = frame_;
+  f.frame = stats_.frames;
+  // f.metrics keeps its entries (same names every frame) so that assigning reuses them.
+  f.cost = std::numeric_limits<double>::quiet_NaN();
+  f.adapted = false;
+  f.skipped.clear();
+  f.parameters = current_;
+  bool rule_broken = false;
+  Disparity disparity;
+  try {
+    disparity = matcher_->Compute(pair_, current_);
+    last_good_ = current_;
+  } catch (const InvalidArgument&) {
+    // A controller may probe a point that breaks a rule between parameters: the frame is served
+    // with the last parameters that worked, and the point gets the degenerate cost.
+    if (last_good_.empty()) throw;
+    rule_broken = true;
+    f.parameters = last_good_;
+    disparity = matcher_->Compute(pair_, last_good_);
+  }
+  const Clock::time_point t1 = Clock::now();
+  f.matcher_ms = Ms(t0, t1);
+
+  const bool adaptive = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive;
+  const double budget = config_.adaptive.frame_budget_ms;
+  const bool measure = !metrics_.empty();
+  // The first frame always adapts: it sets the estimate (and the default objective's bound).
+  if (measure && budget > 0.0 && stats_.frames > 0 &&
+      f.matcher_ms + stats_.expected_adaptation_ms > budget) {
+    f.skipped = "time budget: matcher " + std::to_string(f.matcher_ms) + " ms + adaptation " +
+                std::to_string(stats_.expected_adaptation_ms) + " ms > " + std::to_string(budget) +
+                " ms";
+  }
+
+  const Observation observation(pair_, std::move(disparity), horopter_);
+  if (!measure || !f.skipped.empty()) f.metrics.clear();
+  if (measure && f.skipped.empty()) {
+    Measure(observation, &f);
+    if (adaptive) {
+      if (default_objective_ && stats_.frames == 0) {
+        // As `stereoloop tune`: the segmentation may not shrink below half the first frame's.
+        const MetricValue& voxels = f.metrics.at("voxel-count");
+        if (voxels.defined() && std::isfinite(voxels.value) && voxels.value > 0.0) {
+          std::vector<std::string> constraints = config_.constraints;
+          constraints.insert(constraints.begin(),
+                             Constraint{"voxel-count", Constraint::Op::kGreaterEqual,
+                                        kDefaultVoxelFraction * voxels.value}
+                                 .ToString());
+          objective_ = Objective::Parse(kDefaultObjective, constraints);
+          if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
+        }
+      }
+      Objective::Cost cost;
+      if (rule_broken) {
+        cost.degenerate = true;
+        cost.value = Objective::kDegenerateCost;
+      } else {
+        cost = objective_.Evaluate(f.metrics, static_cast<double>(size_.area()));
+      }
+      f.cost = cost.value;
+      x_ = controller_->Step(cost.value);
+      current_ = plant_->ToParameters(x_);
+      f.adapted = true;
+    }
+  }
+  // Invalid pixels read NaN; the inverted mask buffer is reused between frames.
+  f.disparity = observation.disparity();
+  cv::bitwise_not(f.disparity.valid, invalid_);
+  f.disparity.value.setTo(std::numeric_limits<float>::quiet_NaN(), invalid_);
+  const Clock::time_point t2 = Clock::now();
+  f.adaptation_ms = measure && f.skipped.empty() ? Ms(t1, t2) : 0.0;
+  f.total_ms = Ms(t0, t2);
+
+  ++stats_.frames;
+  if (f.adapted) ++stats_.adapted;
+  if (!f.skipped.empty()) ++stats_.skipped;
+  if (measure && f.skipped.empty()) {
+    stats_.expected_adaptation_ms =
+        stats_.frames == 1 ? f.adaptation_ms
+                           : (1.0 - kEstimateWeight) * stats_.expected_adaptation_ms +
+                                 kEstimateWeight * f.adaptation_ms;
+  }
+  sum_total_ms_ += f.total_ms;
+  stats_.mean_total_ms = sum_total_ms_ / stats_.frames;
+
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  snapshot_parameters_ = current_;
+  if (f.skipped.empty()) snapshot_metrics_ = f.metrics;
+  snapshot_stats_ = stats_;
+  return f;
+}
+
+ParameterSet AdaptiveMatcher::Parameters() const {
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  return snapshot_parameters_;
+}
+
+std::map<std::string, MetricValue> AdaptiveMatcher::LastMetrics() const {
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  return snapshot_metrics_;
+}
+
+AdaptiveStats AdaptiveMatcher::Stats() const {
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  return snapshot_stats_;
+}
+
+}  // namespace stereoloop

@@ -1,0 +1,588 @@
+// Python bindings of stereoloop (module `stereoloop`): plugins, scenes, matching, metrics,
+// tuning and the AdaptiveMatcher, with numpy arrays for images and disparities.
+//
+// Images go in as numpy uint8 arrays, HxW grey or HxWx3 BGR (cv2 order; HxWx4 BGRA), wrapped
+// without a copy when their rows are contiguous. Disparities come out as float32 HxW, NaN where
+// there is none. stereoloop's exceptions arrive as Python exceptions with the library's message:
+// stereoloop.Error (RuntimeError) and its subclasses InvalidArgument (also ValueError), NotFound
+// (also LookupError), IoError (also OSError), ComputeError.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "stereoloop/stereoloop.h"
+
+namespace py = pybind11;
+using namespace pybind11::literals;
+
+namespace stereoloop::python {
+
+namespace {
+
+constexpr double kDefaultVoxelFraction = 0.5;  // As `stereoloop tune`'s default objective.
+
+// ---- numpy <-> cv::Mat ------------------------------------------------------------------------
+
+// A header onto the array's memory when its rows are contiguous (no copy), else a copy.
+cv::Mat MatFromArray(const py::array& input, const char* what) {
+  if (!py::isinstance<py::array_t<std::uint8_t>>(input) ||
+      input.dtype().kind() != 'u' || input.itemsize() != 1) {
+    throw InvalidArgument(std::string(what) + ": expected a uint8 numpy array, got dtype " +
+                          std::string(py::str(input.dtype())));
+  }
+  py::array a = input;
+  const int channels = a.ndim() == 2 ? 1 : a.ndim() == 3 ? static_cast<int>(a.shape(2)) : 0;
+  if (channels != 1 && channels != 3 && channels != 4) {
+    throw InvalidArgument(std::string(what) + ": expected HxW grey or HxWx3 (BGR) / HxWx4 "
+                          "(BGRA) colour, got " + std::to_string(a.ndim()) + " dimensions");
+  }
+  const bool rows_contiguous = a.strides(a.ndim() - 1) == 1 &&
+                               (a.ndim() == 2 || a.strides(1) == channels) &&
+                               a.strides(0) >= a.shape(1) * channels;
+  if (!rows_contiguous) {
+    // The contiguous copy dies with this function: the Mat takes its own copy of it.
+    a = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(input);
+    return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_8UC(channels),
+                   const_cast<void*>(a.data()), static_cast<std::size_t>(a.strides(0)))
+        .clone();
+  }
+  // A header onto the caller's array, which outlives the call.
+  return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
+                 CV_8UC(channels), const_cast<void*>(a.data()),
+                 static_cast<std::size_t>(a.strides(0)));
+}
+
+cv::Mat Grey(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, image.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+  return grey;
+}
+
+py::array_t<float> FloatArray(const cv::Mat& m) {
+  CV_Assert(m.type() == CV_32FC1);
+  py::array_t<float> out({m.rows, m.cols});
+  for (int y = 0; y < m.rows; ++y) {
+    std::memcpy(out.mutable_data(y, 0), m.ptr<float>(y), sizeof(float) * m.cols);
+  }
+  return out;
+}
+
+py::array_t<std::uint8_t> ByteArray(const cv::Mat& m) {
+  CV_Assert(m.type() == CV_8UC1);
+  py::array_t<std::uint8_t> out({m.rows, m.cols});
+  for (int y = 0; y < m.rows; ++y) std::memcpy(out.mutable_data(y, 0), m.ptr(y), m.cols);
+  return out;
+}
+
+// float32 with NaN where invalid.
+py::array_t<float> DisparityArray(const Disparity& d) {
+  cv::Mat value = d.value.clone();
+  value.setTo(std::numeric_limits<float>::quiet_NaN(), d.valid == 0);
+  return FloatArray(value);
+}
+
+Disparity DisparityFromArray(const py::array& input) {
+  const auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(input);
+  if (!a || a.ndim() != 2) throw InvalidArgument("disparity: expected a 2-D float array (HxW)");
+  const cv::Mat view(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_32FC1,
+                     const_cast<float*>(a.data()));
+  return Disparity::FromFloat(view.clone(), -std::numeric_limits<float>::max());
+}
+
+// ---- values -------------------------------------------------------------------------------------
+
+double ParameterValue(const Parameter& p, const py::handle& value) {
+  if (py::isinstance<py::str>(value)) return p.Parse(value.cast<std::string>());
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? 1.0 : 0.0;
+  return value.cast<double>();
+}
+
+ParameterSet ParametersFromDict(const ParameterSpec& spec, const py::dict& params) {
+  ParameterSet out;
+  for (const auto& [key, value] : params) {
+    const std::string name = key.cast<std::string>();
+    out[name] = ParameterValue(spec.Get(name), value);
+  }
+  return out;
+}
+
+py::object ParameterObject(const Parameter& p, double v) {
+  if (p.IsIntegral() && std::isfinite(v)) return py::int_(static_cast<long long>(std::llround(v)));
+  return py::float_(v);
+}
+
+py::dict ParametersDict(const ParameterSpec& spec, const ParameterSet& values) {
+  py::dict out;
+  for (const auto& p : spec.parameters()) {
+    const auto it = values.find(p.name);
+    if (it != values.end()) out[py::str(p.name)] = ParameterObject(p, it->second);
+  }
+  return out;
+}
+
+// Metric values: a float, or None when undefined (the reason goes to `undefined`).
+void AddMetric(const std::string& name, const MetricValue& v, py::dict* values,
+               py::dict* undefined) {
+  if (v.defined() && std::isfinite(v.value)) {
+    (*values)[py::str(name)] = v.value;
+  } else {
+    (*values)[py::str(name)] = py::none();
+    if (undefined) {
+      (*undefined)[py::str(name)] =
+          v.defined() ? std::string(std::isnan(v.value) ? "nan" : v.value > 0 ? "+inf" : "-inf")
+                      : v.undefined_reason;
+    }
+  }
+}
+
+py::object CameraObject(const std::optional<Camera>& c) {
+  if (!c) return py::none();
+  return py::dict("focal_px"_a = c->focal_px, "baseline_m"_a = c->baseline_m, "cx"_a = c->cx,
+                  "cy"_a = c->cy, "doffs_px"_a = c->doffs_px);
+}
+
+std::optional<Horopter> HoropterFrom(const py::object& horopter, const StereoPair& pair) {
+  if (!horopter.is_none()) {
+    const auto band = horopter.cast<std::pair<double, double>>();
+    return Horopter::FromPixels(band.first, band.second);
+  }
+  if (pair.default_horopter_px) {
+    return Horopter::FromPixels((*pair.default_horopter_px)[0], (*pair.default_horopter_px)[1]);
+  }
+  return std::nullopt;
+}
+
+py::object HoropterObject(const std::optional<Horopter>& h) {
+  if (!h) return py::none();
+  return py::dict("dmin_px"_a = h->dmin_px, "dmax_px"_a = h->dmax_px);
+}
+
+// ---- scenes -------------------------------------------------------------------------------------
+
+// A loaded stereo pair; images are exposed as numpy copies.
+struct PyScene {
+  StereoPair pair;
+};
+
+PyScene LoadPyScene(const std::string& spec) {
+  LoadDefaultPluginModules();
+  return PyScene{LoadScene(spec)};
+}
+
+const StereoPair& PairOf(const py::object& scene, PyScene* holder) {
+  if (py::isinstance<py::str>(scene)) {
+    *holder = LoadPyScene(scene.cast<std::string>());
+    return holder->pair;
+  }
+  return scene.cast<const PyScene&>().pair;
+}
+
+// ---- the functions ------------------------------------------------------------------------------
+
+py::dict Plugins() {
+  LoadDefaultPluginModules();
+  return py::dict("matchers"_a = MatcherRegistry::Instance().Names(),
+                  "metrics"_a = MetricRegistry::Instance().Names(),
+                  "scenes"_a = SceneRegistry::Instance().Names(),
+                  "controllers"_a = ControllerRegistry::Instance().Names());
+}
+
+py::array_t<float> Match(const py::array& left, const py::array& right, const std::string& name,
+                         const py::kwargs& params) {
+  LoadDefaultPluginModules();
+  auto matcher = MatcherRegistry::Instance().Create(name);
+  const ParameterSet values = matcher->Spec().Complete(ParametersFromDict(matcher->Spec(), params));
+  StereoPair pair;
+  pair.name = "numpy";
+  pair.left = Grey(MatFromArray(left, "left"));
+  pair.right = Grey(MatFromArray(right, "right"));
+  pair.Validate();
+  Disparity d;
+  {
+    py::gil_scoped_release release;  // The arrays stay referenced by the caller's frame.
+    d = matcher->Compute(pair, values);
+  }
+  return DisparityArray(d);
+}
+
+py::dict Evaluate(const py::array& disparity, const py::object& scene,
+                  const std::optional<std::vector<std::string>>& metrics,
+                  const py::object& horopter) {
+  LoadDefaultPluginModules();
+  PyScene holder;
+  const StereoPair& pair = PairOf(scene, &holder);
+  Disparity d = DisparityFromArray(disparity);
+  if (d.size() != pair.size()) {
+    throw InvalidArgument("disparity is " + std::to_string(d.size().width) + "x" +
+                          std::to_string(d.size().height) + " but scene '" + pair.name +
+                          "' is " + std::to_string(pair.size().width) + "x" +
+                          std::to_string(pair.size().height));
+  }
+  const Observation observation(pair, std::move(d), HoropterFrom(horopter, pair));
+  const std::vector<NamedMetricValue> values =
+      metrics ? EvaluateMetrics(observation, *metrics) : EvaluateApplicableMetrics(observation);
+  py::dict out;
+  for (const auto& nv : values) AddMetric(nv.name, nv.value, &out, nullptr);
+  return out;
+}
+
+std::vector<Actuator> ActuatorsFrom(const py::object& actuators, const ParameterSpec& spec) {
+  std::vector<Actuator> out;
+  if (actuators.is_none()) {
+    out.push_back(Actuator::Parse("uniquenessRatio", spec));
+  } else if (py::isinstance<py::dict>(actuators)) {
+    for (const auto& [key, box] : actuators.cast<py::dict>()) {
+      const std::string name = key.cast<std::string>();
+      if (box.is_none()) {
+        out.push_back(Actuator::Parse(name, spec));
+      } else {
+        const auto lohi = box.cast<std::pair<py::object, py::object>>();
+        const Parameter& p = spec.Get(name);
+        out.push_back(Actuator::Parse(name + "=" + p.Format(ParameterValue(p, lohi.first)) + ":" +
+                                          p.Format(ParameterValue(p, lohi.second)),
+                                      spec));
+      }
+    }
+  } else {
+    for (const auto& text : actuators.cast<std::vector<std::string>>()) {
+      out.push_back(Actuator::Parse(text, spec));
+    }
+  }
+  return out;
+}
+
+// Offline tuning on one scene, as `stereoloop tune` does it; returns result.json's content (plus
+// "trace", one entry per plant call).
+py::dict Tune(const py::object& scene, const std::string& matcher_name, const py::dict& parameters,
+              const py::object& actuators, const std::string& objective_text,
+              const std::vector<std::string>& constraints, const std::string& controller_name,
+              const std::map<std::string, std::string>& options, int budget, std::uint64_t seed,
+              double time_limit, int threads, const py::object& horopter) {
+  LoadDefaultPluginModules();
+  PyScene holder;
+  const StereoPair& pair = PairOf(scene, &holder);
+  auto matcher = MatcherRegistry::Instance().Create(matcher_name);
+  const ParameterSpec& spec = matcher->Spec();
+  const ParameterSet start = spec.Complete(ParametersFromDict(spec, parameters));
+  const std::vector<Actuator> acts = ActuatorsFrom(actuators, spec);
+  auto controller = ControllerRegistry::Instance().Create(controller_name);
+  controller->SetOptions(options);
+  const std::optional<Horopter> band = HoropterFrom(horopter, pair);
+
+  MatcherPlant::Options plant_options;
+  plant_options.budget.max_evaluations = budget;
+  plant_options.budget.time_limit_seconds = time_limit;
+  plant_options.budget.threads = threads;
+  plant_options.horopter = band;
+  std::string why;
+  if (!plant_options.budget.IsValid(&why)) throw InvalidArgument(why);
+  if (pair.ground_truth) {
+    for (const auto& e : MetricRegistry::Instance().Entries()) {
+      if (e.factory()->Info().needs_ground_truth) plant_options.extra_metrics.push_back(e.name);
+    }
+  }
+  // The default objective: p8-entropy with voxel-count >= half the start point's.
+  std::string source = objective_text.empty() ? "default" : "objective";
+  std::string note;
+  std::optional<double> start_voxels;
+  std::vector<std::string> all_constraints = constraints;
+  if (objective_text.empty()) {
+    MatcherPlant::Options probe_options;
+    probe_options.budget.max_evaluations = 1;
+    probe_options.horopter = band;
+    MatcherPlant probe(pair, matcher->Clone(), start, acts, Objective::Parse("voxel-count"),
+                       probe_options);
+    const MetricValue v = probe.Evaluate(probe.DefaultPoint()).metrics.at("voxel-count");
+    if (v.defined() && std::isfinite(v.value) && v.value > 0.0) {
+      start_voxels = v.value;
+      const Constraint c{"voxel-count", Constraint::Op::kGreaterEqual,
+                         kDefaultVoxelFraction * v.value};
+      all_constraints.insert(all_constraints.begin(), c.ToString());
+      note = "default GT-free objective: p8-entropy subject to " + c.ToString();
+    } else {
+      note = "default GT-free objective: p8-entropy; no voxel-count constraint (the start point "
+             "has no voxel in the horopter)";
+    }
+  }
+  const Objective objective =
+      Objective::Parse(objective_text.empty() ? "p8-entropy" : objective_text, all_constraints);
+  MatcherPlant plant(pair, matcher->Clone(), start, acts, objective, plant_options);
+  if (!controller->IsValid(plant, &why)) {
+    throw InvalidArgument("controller '" + controller_name + "' cannot run this loop: " + why);
+  }
+  MinimizeOptions minimize;
+  minimize.seed = seed;
+  Summary summary;
+  {
+    py::gil_scoped_release release;
+    summary = controller->Minimize(plant, minimize);
+  }
+  if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
+    throw Error("controller '" + controller_name + "' ended with " +
+                ToString(summary.termination) + ": " +
+                (summary.message.empty() ? "no usable point" : summary.message));
+  }
+  const ParameterSet best = plant.ToParameters(summary.best_x);
+  std::map<std::string, MetricValue> best_metrics = summary.best_metrics;
+  if (best_metrics.empty() && plant.best()) best_metrics = plant.best()->metrics;
+
+  py::dict metrics, undefined;
+  for (const auto& name : plant.metric_names()) {
+    const auto it = best_metrics.find(name);
+    AddMetric(name, it == best_metrics.end() ? MetricValue::Undefined("not measured") : it->second,
+              &metrics, &undefined);
+  }
+  const ParameterSet start_values = plant.ToParameters(plant.DefaultPoint());
+  py::dict best_actuators, start_actuators;
+  py::list actuator_list;
+  for (const auto& a : acts) {
+    const Parameter& p = spec.Get(a.name);
+    best_actuators[py::str(a.name)] = ParameterObject(p, best.at(a.name));
+    start_actuators[py::str(a.name)] = ParameterObject(p, start_values.at(a.name));
+    actuator_list.append(py::dict("name"_a = a.name, "lo"_a = ParameterObject(p, a.lo),
+                                  "hi"_a = ParameterObject(p, a.hi), "step"_a = p.LatticeStep()));
+  }
+  py::list constraint_list;
+  for (const auto& c : objective.constraints()) constraint_list.append(c.ToString());
+  py::list trace;
+  for (const Evaluation& e : plant.trace()) {
+    py::dict values;
+    for (const auto& [k, v] : e.actuators) values[py::str(k)] = ParameterObject(spec.Get(k), v);
+    trace.append(py::dict("index"_a = e.index, "actuators"_a = values, "cost"_a = e.cost.value,
+                          "feasible"_a = e.cost.feasible, "cached"_a = e.cached));
+  }
+  py::dict result(
+      "controller"_a = controller_name, "termination"_a = ToString(summary.termination),
+      "message"_a = summary.message, "best"_a = ParametersDict(spec, best),
+      "best_actuators"_a = best_actuators, "cost"_a = summary.best_cost, "metrics"_a = metrics,
+      "undefined"_a = undefined, "evaluations"_a = summary.evaluations,
+      "calls"_a = summary.calls, "wall_seconds"_a = summary.wall_seconds,
+      "iterations"_a = summary.iterations.size(), "controller_options"_a = options,
+      "actuators"_a = actuator_list, "objective"_a = objective.ToString(),
+      "constraints"_a = constraint_list, "penalty_weight"_a = objective.penalty_weight(),
+      "objective_source"_a = source);
+  if (!note.empty()) result["objective_note"] = note;
+  if (start_voxels) result["start_voxel_count"] = *start_voxels;
+  result["recorded_metrics"] = plant.metric_names();
+  result["start_actuators"] = start_actuators;
+  result["scene"] = pair.name;
+  result["image_size"] = py::make_tuple(pair.size().width, pair.size().height);
+  result["horopter"] = HoropterObject(band);
+  result["matcher"] = matcher_name;
+  result["seed"] = seed;
+  result["budget"] = py::dict("max_evaluations"_a = budget, "time_limit_seconds"_a = time_limit,
+                              "threads"_a = threads);
+  result["trace"] = trace;
+  return result;
+}
+
+// ---- AdaptiveMatcher ----------------------------------------------------------------------------
+
+RunConfig AdaptiveConfigFrom(const py::object& config, const std::string& matcher,
+                             const py::dict& parameters, const py::object& actuators,
+                             const std::string& objective,
+                             const std::vector<std::string>& constraints,
+                             const std::string& controller,
+                             const std::map<std::string, std::string>& options,
+                             const py::object& horopter, const std::string& mode,
+                             double frame_budget_ms, const std::vector<std::string>& metrics) {
+  LoadDefaultPluginModules();
+  if (!config.is_none()) return ReadConfig(config.cast<std::string>());
+  RunConfig c;
+  c.matcher = matcher;
+  auto m = MatcherRegistry::Instance().Create(matcher);
+  c.parameters = ParametersFromDict(m->Spec(), parameters);
+  if (!actuators.is_none()) {
+    for (const auto& a : ActuatorsFrom(actuators, m->Spec())) {
+      c.actuators.push_back({a.name, a.lo, a.hi});
+    }
+  }
+  c.objective = objective;
+  c.constraints = constraints;
+  c.controller = controller;
+  c.controller_options = options;
+  if (!horopter.is_none()) c.horopter_px = horopter.cast<std::pair<double, double>>();
+  if (mode == "fixed") {
+    c.adaptive.mode = AdaptiveConfig::Mode::kFixed;
+  } else if (mode != "adaptive") {
+    throw InvalidArgument("mode '" + mode + "': must be 'adaptive' or 'fixed'");
+  }
+  c.adaptive.frame_budget_ms = frame_budget_ms;
+  c.adaptive.metrics = metrics;
+  return c;
+}
+
+py::dict FrameDict(const AdaptiveMatcher& m, const AdaptiveFrame& f) {
+  py::dict metrics;
+  for (const auto& [k, v] : f.metrics) AddMetric(k, v, &metrics, nullptr);
+  const auto spec_matcher = MatcherRegistry::Instance().Create(m.matcher_name());
+  return py::dict("frame"_a = f.frame, "disparity"_a = FloatArray(f.disparity.value),
+                  "parameters"_a = ParametersDict(spec_matcher->Spec(), f.parameters),
+                  "metrics"_a = metrics, "cost"_a = f.cost, "adapted"_a = f.adapted,
+                  "skipped"_a = f.skipped, "matcher_ms"_a = f.matcher_ms,
+                  "adaptation_ms"_a = f.adaptation_ms, "total_ms"_a = f.total_ms);
+}
+
+}  // namespace
+
+}  // namespace stereoloop::python
+
+using namespace stereoloop;          // NOLINT: the module's body names many library types.
+using namespace stereoloop::python;  // NOLINT
+
+PYBIND11_MODULE(stereoloop, m) {
+  m.doc() = "Closed-loop stereo depth estimation: matchers, metrics, controllers (stereoloop).";
+  m.attr("__version__") = STEREOLOOP_VERSION;
+
+  // Translators run newest first: the base class is registered first.
+  static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+  static py::exception<InvalidArgument> invalid(
+      m, "InvalidArgument", py::make_tuple(error, py::handle(PyExc_ValueError)));
+  static py::exception<NotFound> not_found(m, "NotFound",
+                                           py::make_tuple(error, py::handle(PyExc_LookupError)));
+  static py::exception<IoError> io_error(m, "IoError",
+                                         py::make_tuple(error, py::handle(PyExc_OSError)));
+  static py::exception<ComputeError> compute_error(m, "ComputeError", error.ptr());
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InvalidArgument& e) {
+      invalid(e.what());
+    } catch (const NotFound& e) {
+      not_found(e.what());
+    } catch (const IoError& e) {
+      io_error(e.what());
+    } catch (const ComputeError& e) {
+      compute_error(e.what());
+    } catch (const Error& e) {
+      error(e.what());
+    } catch (const cv::Exception& e) {
+      error((std::string("OpenCV: ") + e.what()).c_str());
+    }
+  });
+
+  m.def("plugins", &Plugins,
+        "Registered plugins: {'matchers': [...], 'metrics': [...], 'scenes': [...], "
+        "'controllers': [...]}.");
+
+  py::class_<PyScene>(m, "Scene", "A rectified stereo pair with optional camera and ground truth.")
+      .def_property_readonly("name", [](const PyScene& s) { return s.pair.name; })
+      .def_property_readonly("left", [](const PyScene& s) { return ByteArray(s.pair.left); },
+                             "uint8 HxW (a copy).")
+      .def_property_readonly("right", [](const PyScene& s) { return ByteArray(s.pair.right); })
+      .def_property_readonly(
+          "ground_truth",
+          [](const PyScene& s) -> py::object {
+            if (!s.pair.ground_truth) return py::none();
+            cv::Mat gt = s.pair.ground_truth->disparity.clone();
+            gt.setTo(std::numeric_limits<float>::quiet_NaN(), s.pair.ground_truth->valid == 0);
+            return FloatArray(gt);
+          },
+          "float32 HxW disparity [px], NaN where unknown; None without ground truth.")
+      .def_property_readonly("camera", [](const PyScene& s) { return CameraObject(s.pair.camera); })
+      .def_property_readonly("default_horopter_px",
+                             [](const PyScene& s) -> py::object {
+                               if (!s.pair.default_horopter_px) return py::none();
+                               return py::make_tuple((*s.pair.default_horopter_px)[0],
+                                                     (*s.pair.default_horopter_px)[1]);
+                             })
+      .def_property_readonly("max_disparity_hint",
+                             [](const PyScene& s) { return s.pair.max_disparity_hint; })
+      .def_property_readonly("notes", [](const PyScene& s) { return s.pair.notes; })
+      .def_property_readonly("shape",
+                             [](const PyScene& s) {
+                               return py::make_tuple(s.pair.left.rows, s.pair.left.cols);
+                             })
+      .def("__repr__", [](const PyScene& s) {
+        return "<stereoloop.Scene '" + s.pair.name + "' " + std::to_string(s.pair.left.cols) +
+               "x" + std::to_string(s.pair.left.rows) + ">";
+      });
+
+  m.def("load_scene", &LoadPyScene, "spec"_a,
+        "Loads a scene: a dataset folder or NAME[:ARGS] of a scene source, e.g. "
+        "'synthetic:width=320,height=240'.");
+  m.def("match", &Match, "left"_a, "right"_a, "matcher"_a = "opencv-bm",
+        "Runs a matcher; keyword arguments are its parameters (numbers or choice labels). Returns "
+        "float32 HxW disparity [px], NaN where there is none.");
+  m.def("evaluate", &Evaluate, "disparity"_a, "scene"_a, "metrics"_a = py::none(),
+        "horopter"_a = py::none(),
+        "Metrics of a disparity (float32, NaN = none) on a scene (Scene or spec): "
+        "{name: value or None}. metrics=None: every applicable one. horopter=(dmin, dmax) px; "
+        "default: the scene's.");
+  m.def("tune", &Tune, "scene"_a, "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
+        "actuators"_a = py::none(), "objective"_a = "", "constraints"_a = std::vector<std::string>{},
+        "controller"_a = "es", "options"_a = std::map<std::string, std::string>{},
+        "budget"_a = 200, "seed"_a = 1, "time_limit"_a = 0.0, "threads"_a = 0,
+        "horopter"_a = py::none(),
+        "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune'. actuators: "
+        "{name: (lo, hi) or None} or ['name=lo:hi']; default uniquenessRatio. Returns the "
+        "content of result.json as a dict, plus 'trace' (one entry per plant call).");
+
+  py::class_<AdaptiveMatcher>(m, "AdaptiveMatcher",
+                              "The tuned or self-tuning matcher, one compute() per frame. Not "
+                              "re-entrant: one instance per thread.")
+      .def(py::init([](const py::object& config, const std::string& matcher,
+                       const py::dict& parameters, const py::object& actuators,
+                       const std::string& objective, const std::vector<std::string>& constraints,
+                       const std::string& controller,
+                       const std::map<std::string, std::string>& options,
+                       const py::object& horopter, const std::string& mode,
+                       double frame_budget_ms, const std::vector<std::string>& metrics) {
+             return std::make_unique<AdaptiveMatcher>(AdaptiveConfigFrom(
+                 config, matcher, parameters, actuators, objective, constraints, controller,
+                 options, horopter, mode, frame_budget_ms, metrics));
+           }),
+           "config"_a = py::none(), "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
+           "actuators"_a = py::none(), "objective"_a = "",
+           "constraints"_a = std::vector<std::string>{}, "controller"_a = "",
+           "options"_a = std::map<std::string, std::string>{}, "horopter"_a = py::none(),
+           "mode"_a = "adaptive", "frame_budget_ms"_a = 0.0,
+           "metrics"_a = std::vector<std::string>{},
+           "From a config file (config='best_config.yaml') or from keyword arguments.")
+      .def(
+          "compute",
+          [](AdaptiveMatcher& self, const py::array& left, const py::array& right) {
+            const cv::Mat l = MatFromArray(left, "left");
+            const cv::Mat r = MatFromArray(right, "right");
+            const AdaptiveFrame* f = nullptr;
+            {
+              py::gil_scoped_release release;
+              f = &self.Compute(l, r);
+            }
+            return FrameDict(self, *f);
+          },
+          "left"_a, "right"_a,
+          "One frame: {'disparity': float32 (NaN = none), 'parameters', 'metrics', 'cost', "
+          "'adapted', 'skipped', 'frame', 'matcher_ms', 'adaptation_ms', 'total_ms'}.")
+      .def("reset", &AdaptiveMatcher::Reset)
+      .def_property_readonly("parameters",
+                             [](const AdaptiveMatcher& self) {
+                               auto matcher =
+                                   MatcherRegistry::Instance().Create(self.matcher_name());
+                               return ParametersDict(matcher->Spec(), self.Parameters());
+                             })
+      .def_property_readonly("mode",
+                             [](const AdaptiveMatcher& self) { return ToString(self.mode()); })
+      .def_property_readonly("objective",
+                             [](const AdaptiveMatcher& self) {
+                               return self.objective().ToString();
+                             })
+      .def("stats", [](const AdaptiveMatcher& self) {
+        const AdaptiveStats s = self.Stats();
+        return py::dict("frames"_a = s.frames, "adapted"_a = s.adapted, "skipped"_a = s.skipped,
+                        "mean_total_ms"_a = s.mean_total_ms,
+                        "expected_adaptation_ms"_a = s.expected_adaptation_ms);
+      });
+}
