@@ -344,6 +344,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"RoiUnsupported", "--roi 0,0,80,60", 2, "--roi"}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
+TEST(TuneCliTest, IllegalStartPointIsRefused) {
+  // P1 fixed above the fixed P2 breaks SGBM's P2 > P1 rule at every point of a uniqueness
+  // search: refused before anything runs, not a run in which every point is degenerate.
+  const fs::path out = MakeTempDir("tune-sgbm-rule") / "out";
+  const CommandResult r = Tune(std::string(kSgbm) +
+                                   " --set P1=900 --actuator uniquenessRatio=0:30 --no-plot",
+                               out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("start point of the search is not a legal parameter set"));
+  EXPECT_THAT(r.output, HasSubstr("P2"));
+  EXPECT_FALSE(fs::exists(out / "result.json"));
+}
+
 TEST(TuneCliTest, GroundTruthObjectiveOnASceneWithoutGroundTruth) {
   // Plain files have no ground truth: a GT objective is refused before anything runs.
   const fs::path dir = MakeTempDir("tune-nogt");

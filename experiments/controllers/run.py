@@ -55,8 +55,9 @@ REFERENCE_STEP = {
     "opencv-bm": {1: "1", 2: "1,1", 4: "3,1,6,25"},
     "opencv-sgbm": {1: "1", 2: "1,20", 4: "3,200,1,25"},
 }
-# SGBM: P1 fixed below the P2 box so that every point satisfies P1 < P2.
-FIXED = {"opencv-bm": ["blockSize=21"], "opencv-sgbm": ["blockSize=5", "P1=100"]}
+# SGBM: P1 fixed below the P2 box so that every point satisfies P1 < P2; where P2 is not an
+# actuator it is 800 (32·blockSize², the value OpenCV's documentation suggests for grey images).
+FIXED = {"opencv-bm": ["blockSize=21"], "opencv-sgbm": ["blockSize=5", "P1=100", "P2=800"]}
 
 CONTROLLERS = ["es", "nlopt:LN_SBPLX", "nlopt:LN_BOBYQA", "nlopt:GN_DIRECT_L", "ceres-surrogate",
                "sweep"]
