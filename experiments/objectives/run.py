@@ -61,7 +61,7 @@ QUICK_SCENES = ["teddy", "Cloth3", "cones", "Rocks1"]
 
 # The grid. It contains OpenCV's defaults (blockSize 21, uniquenessRatio 15, textureThreshold 10,
 # speckleWindowSize 0) and ROS stereo_image_proc's (blockSize 15, speckleWindowSize 100).
-GRID = ["uniquenessRatio=0:50:5", "blockSize=5:35:2", "textureThreshold=0:30:10",
+GRID = ["uniquenessRatio=0:50:5", "blockSize=7:35:2", "textureThreshold=0:20:10",
         "speckleWindowSize=0:200:100"]
 QUICK_GRID = ["uniquenessRatio=0:45:15", "blockSize=9:21:6", "textureThreshold=0:20:10",
               "speckleWindowSize=0:100:100"]
@@ -308,6 +308,28 @@ def main():
     ranked = sorted(cands, key=lambda c: (-score(c[0], train)[1], score(c[0], train)[0]))
     best = ranked[0][0]
 
+    # Actuator sets for the best objective: the grid restricted to points where the other
+    # parameters keep OpenCV's defaults.
+    subsets = [("uniquenessRatio", ["uniquenessRatio"]),
+               ("uniquenessRatio, blockSize", ["uniquenessRatio", "blockSize"]),
+               ("uniquenessRatio, textureThreshold, speckleWindowSize",
+                ["uniquenessRatio", "textureThreshold", "speckleWindowSize"]),
+               ("all four", ACTUATORS)]
+    best_terms = next(c for c in cands if c[0] == best)
+    by_subset = {}
+    for label, names in subsets:
+        by_subset[label] = {}
+        for s in scenes:
+            table, ms, roi = data[s]
+            ref = default_row(table)
+            keep = np.ones(len(table[GT]), dtype=bool)
+            for k, v in OPENCV_DEFAULT.items():
+                if k not in names:
+                    keep &= table[k] == v
+            c = cost(table, ms, roi, best_terms[1], best_terms[2], ref)
+            c[~keep] = np.inf
+            by_subset[label][s] = judge(table, int(np.argmin(c)), ref)
+
     # 4. The closed loop with tune's defaults on the held-out scenes.
     loop = {}
     if not args.no_tune:
@@ -358,6 +380,20 @@ def main():
                  f"| {fmt(p[GT])} | {fmt(p['gt-err-2'])} | {fmt(p['gt-density'])} "
                  f"| {fmt(c[GT])} | {fmt(o[GT])} ({fmt(o['gt-err-2'])}) "
                  f"| {'yes' if p['win'] else 'no'} |")
+    L.append(f"\n### Actuator sets for `{best}` (the other parameters at OpenCV's defaults)\n")
+    L.append("| actuators | train: mean gt-bad-2 | train: wins | test: mean gt-bad-2 | test: wins |")
+    L.append("|---|---:|---:|---:|---:|")
+    for label, _ in subsets:
+        r = by_subset[label]
+        L.append(f"| {label} | {fmt(float(np.mean([r[s][GT] for s in train])))} "
+                 f"| {sum(r[s]['win'] for s in train)}/{len(train)} "
+                 f"| {fmt(float(np.mean([r[s][GT] for s in test])))} "
+                 f"| {sum(r[s]['win'] for s in test)}/{len(test)} |")
+    L.append(f"\nFor reference: OpenCV's default gives a mean gt-bad-2 of "
+             f"{fmt(float(np.mean([default[s][GT] for s in train])))} (train) and "
+             f"{fmt(float(np.mean([default[s][GT] for s in test])))} (test); the constrained "
+             f"oracle {fmt(float(np.mean([constrained[s][GT] for s in train])))} and "
+             f"{fmt(float(np.mean([constrained[s][GT] for s in test])))}.")
     if loop:
         L.append("\n### `stereoloop tune` with its defaults (no --objective/--controller/"
                  "--actuator) on the test scenes\n")
@@ -379,6 +415,7 @@ def main():
     with open(os.path.join(args.out, "study.json"), "w") as f:
         json.dump({"scenes": scenes, "train": train, "test": test, "grid": grid, "rho": rho,
                    "best": best, "picks": picks, "oracle": oracle, "constrained_oracle": constrained,
+                   "actuator_sets": by_subset,
                    "default": default,
                    "tune": loop}, f, indent=1, default=float)
     plot(args.out, scenes, gt_free, rho)
