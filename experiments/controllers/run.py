@@ -13,13 +13,14 @@ needed to come within 1 % of it (in cost).
 
 Each job is one `stereoloop tune` run in its own folder; a rerun skips jobs whose result.json
 exists (results are written atomically by the CLI), so a killed study loses at most the jobs in
-flight. Writes OUT/results.csv and docs/controllers_results.md.
+flight. Writes OUT/results.csv and OUT/table.md (the tables of docs/controllers_results.md).
 """
 import argparse
 import csv
 import json
 import math
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -183,6 +184,21 @@ def main():
             f"| {fmt(r['gt-err-2'])} | {fmt(r['gt-density'])} | {r['evaluations']} "
             f"| {fmt(r['wall_seconds'], 1)} | {fmt(r['evals_to_1pct'])} "
             f"| {fmt(r['seconds_to_1pct'], 1)} | {r['termination']} |")
+    # Per controller: on how many plants it came within 1 % of the reference, and how fast.
+    lines += ["", "| controller | within 1 % (1 / 2 / 4 actuators) | all plants "
+              "| median evals to 1 % | median time to 1 % [s] | median evaluations |",
+              "|---|---|---:|---:|---:|---:|"]
+    for c in CONTROLLERS:
+        mine = [r for r in rows if r["controller"] == c]
+        hits = [r for r in mine if r["evals_to_1pct"] is not None]
+        per_n = " / ".join(
+            f"{sum(1 for r in hits if r['actuators'] == n)}/"
+            f"{sum(1 for r in mine if r['actuators'] == n)}" for n in (1, 2, 4))
+        med = lambda v: statistics.median(v) if v else None
+        lines.append(f"| {c} | {per_n} | {len(hits)}/{len(mine)} "
+                     f"| {fmt(med([r['evals_to_1pct'] for r in hits]), 0)} "
+                     f"| {fmt(med([r['seconds_to_1pct'] for r in hits]), 1)} "
+                     f"| {fmt(med([r['evaluations'] for r in mine]), 0)} |")
     table = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, "table.md"), "w") as f:
         f.write(table)

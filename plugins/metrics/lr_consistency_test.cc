@@ -9,6 +9,7 @@
 namespace stereoloop::metrics {
 namespace {
 
+using testing::ConstantDisparity;
 using testing::Evaluate;
 using testing::MakePair;
 
@@ -41,20 +42,12 @@ class ScriptedMatcher : public Matcher {
   Disparity mirrored_;
 };
 
-Disparity Constant(cv::Size size, float d) {
-  Disparity out;
-  out.value = cv::Mat(size, CV_32FC1, cv::Scalar(d));
-  out.valid = cv::Mat(size, CV_8UC1, cv::Scalar(255));
-  out.roi = cv::Rect(0, 0, size.width, size.height);
-  return out;
-}
-
 TEST(LrConsistencyTest, ShareOfLeftPixelsConfirmedByTheRightView) {
   const cv::Size size(20, 1);
   const StereoPair pair = MakePair(size);
-  Disparity left = Constant(size, 5.0f);  // x = 0..4 match outside the image: inconsistent.
+  Disparity left = ConstantDisparity(size, 5.0f);  // x = 0..4 match outside the image: inconsistent.
   left.valid.at<uchar>(0, 19) = 0;        // 19 valid left pixels.
-  Disparity right = Constant(size, 5.0f);
+  Disparity right = ConstantDisparity(size, 5.0f);
   right.value.at<float>(0, 3) = 6.0f;  // Left x = 8: |5 - 6| = 1 px, still consistent.
   right.value.at<float>(0, 4) = 6.5f;  // Left x = 9: 1.5 px off.
   right.valid.at<uchar>(0, 10) = 0;    // Left x = 15: no right match.
@@ -69,8 +62,8 @@ TEST(LrConsistencyTest, ShareOfLeftPixelsConfirmedByTheRightView) {
 TEST(LrConsistencyTest, SubPixelDisparityMatchesTheNearestRightPixel) {
   const cv::Size size(10, 1);
   const StereoPair pair = MakePair(size);
-  Disparity left = Constant(size, 2.4f);  // x - 2.4 rounds to x - 2.
-  Disparity right = Constant(size, 2.0f);
+  Disparity left = ConstantDisparity(size, 2.4f);  // x - 2.4 rounds to x - 2.
+  Disparity right = ConstantDisparity(size, 2.0f);
   right.value.at<float>(0, 5) = 4.0f;  // Left x = 7 lands on it: inconsistent.
   ScriptedMatcher matcher(right);
   const Observation obs(pair, left, std::nullopt, MatchSource{&matcher, {}});
@@ -83,12 +76,12 @@ TEST(LrConsistencyTest, NeedsASourceAndAValidPixel) {
   const StereoPair pair = MakePair(size);
   const auto metric = MetricRegistry::Instance().Create("lr-consistency");
   std::string why;
-  EXPECT_FALSE(metric->Applicable(Observation(pair, Constant(size, 1.0f)), &why));
+  EXPECT_FALSE(metric->Applicable(Observation(pair, ConstantDisparity(size, 1.0f)), &why));
   EXPECT_NE(why.find("matcher"), std::string::npos) << why;
 
-  Disparity empty = Constant(size, 1.0f);
+  Disparity empty = ConstantDisparity(size, 1.0f);
   empty.valid.setTo(0);
-  ScriptedMatcher matcher(Constant(size, 1.0f));
+  ScriptedMatcher matcher(ConstantDisparity(size, 1.0f));
   const Observation obs(pair, empty, std::nullopt, MatchSource{&matcher, {}});
   EXPECT_TRUE(metric->Applicable(obs, nullptr));
   EXPECT_FALSE(metric->Evaluate(obs).defined());

@@ -33,6 +33,15 @@ inline Disparity DisparityFromMask(const cv::Mat& mask, float value) {
   return d;
 }
 
+// Disparity `d` at every pixel, all valid; the ROI is the whole image.
+inline Disparity ConstantDisparity(cv::Size size, float d) {
+  Disparity out;
+  out.value = cv::Mat(size, CV_32FC1, cv::Scalar(d));
+  out.valid = cv::Mat(size, CV_8UC1, cv::Scalar(255));
+  out.roi = cv::Rect(0, 0, size.width, size.height);
+  return out;
+}
+
 // Evaluates the registered metric `name` on `observation`.
 inline MetricValue Evaluate(const std::string& name, const Observation& observation) {
   return MetricRegistry::Instance().Create(name)->Evaluate(observation);

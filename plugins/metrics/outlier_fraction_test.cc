@@ -9,20 +9,13 @@
 namespace stereoloop::metrics {
 namespace {
 
+using testing::ConstantDisparity;
 using testing::Evaluate;
 using testing::MakePair;
 
-Disparity Constant(cv::Size size, float d) {
-  Disparity out;
-  out.value = cv::Mat(size, CV_32FC1, cv::Scalar(d));
-  out.valid = cv::Mat(size, CV_8UC1, cv::Scalar(255));
-  out.roi = cv::Rect(0, 0, size.width, size.height);
-  return out;
-}
-
 TEST(OutlierFractionTest, SmoothMapHasNoOutliers) {
   const cv::Size size(40, 30);
-  Disparity d = Constant(size, 10.0f);
+  Disparity d = ConstantDisparity(size, 10.0f);
   // A slanted plane (0.25 px per column) is one component and never jumps.
   for (int x = 0; x < size.width; ++x) d.value.col(x).setTo(10.0f + 0.25f * x);
   EXPECT_EQ(Evaluate("outlier-fraction", Observation(MakePair(size), d)).value, 0.0);
@@ -30,7 +23,7 @@ TEST(OutlierFractionTest, SmoothMapHasNoOutliers) {
 
 TEST(OutlierFractionTest, SpecklesAreSmallBlobsOffTheirSurroundings) {
   const cv::Size size(30, 30);
-  Disparity d = Constant(size, 10.0f);
+  Disparity d = ConstantDisparity(size, 10.0f);
   d.value(cv::Rect(5, 5, 3, 3)).setTo(30.0f);  // 9 px blob.
   d.value.at<float>(20, 20) = 12.5f;           // 1 px, 2.5 px off: its own component.
   d.value.at<float>(25, 5) = 10.75f;           // Within 1 px of its neighbours: not a speckle.
@@ -44,7 +37,7 @@ TEST(OutlierFractionTest, SpecklesAreSmallBlobsOffTheirSurroundings) {
 
 TEST(OutlierFractionTest, LargeBlobsAreNotSpecklesButJumpsAreOutliers) {
   const cv::Size size(150, 150);
-  Disparity d = Constant(size, 10.0f);
+  Disparity d = ConstantDisparity(size, 10.0f);
   // A one-pixel-wide column at 13 px: 150 px, connected, larger than a speckle; every pixel of it
   // is 3 px off the median (10) of its 3x3 window.
   d.value.col(70).setTo(13.0f);
@@ -58,7 +51,7 @@ TEST(OutlierFractionTest, LargeBlobsAreNotSpecklesButJumpsAreOutliers) {
 
 TEST(OutlierFractionTest, InvalidPixelsAreIgnoredAndAnEmptyMapIsUndefined) {
   const cv::Size size(20, 20);
-  Disparity d = Constant(size, 10.0f);
+  Disparity d = ConstantDisparity(size, 10.0f);
   d.value.at<float>(3, 3) = 50.0f;  // A 1-px spike, but invalid.
   d.valid.at<uchar>(3, 3) = 0;
   EXPECT_EQ(Evaluate("outlier-fraction", Observation(MakePair(size), d)).value, 0.0);

@@ -7,15 +7,8 @@
 namespace stereoloop::metrics {
 namespace {
 
+using testing::ConstantDisparity;
 using testing::Evaluate;
-
-Disparity Constant(cv::Size size, float d) {
-  Disparity out;
-  out.value = cv::Mat(size, CV_32FC1, cv::Scalar(d));
-  out.valid = cv::Mat(size, CV_8UC1, cv::Scalar(255));
-  out.roi = cv::Rect(0, 0, size.width, size.height);
-  return out;
-}
 
 // Random texture in [0, 200); the right view shows left x at x - 3, brightened by `offset`.
 StereoPair Shifted(int offset) {
@@ -33,19 +26,19 @@ TEST(PhotometricCensusTest, TrueDisparityHasZeroDistanceEvenUnderABrightnessOffs
   const cv::Size size(60, 30);
   for (int offset : {0, 40}) {
     const StereoPair pair = Shifted(offset);
-    const MetricValue v = Evaluate("photometric-census", Observation(pair, Constant(size, 3.0f)));
+    const MetricValue v = Evaluate("photometric-census", Observation(pair, ConstantDisparity(size, 3.0f)));
     ASSERT_TRUE(v.defined()) << v.undefined_reason;
     EXPECT_EQ(v.value, 0.0) << "offset " << offset;
   }
   // The absolute difference sees the offset; the census does not.
-  EXPECT_NEAR(Evaluate("photometric-error", Observation(Shifted(40), Constant(size, 3.0f))).value,
+  EXPECT_NEAR(Evaluate("photometric-error", Observation(Shifted(40), ConstantDisparity(size, 3.0f))).value,
               40.0, 1e-4);
 }
 
 TEST(PhotometricCensusTest, WrongDisparityOnRandomTextureIsAboutHalfTheBits) {
   const StereoPair pair = Shifted(0);
   const MetricValue v =
-      Evaluate("photometric-census", Observation(pair, Constant(cv::Size(60, 30), 7.0f)));
+      Evaluate("photometric-census", Observation(pair, ConstantDisparity(cv::Size(60, 30), 7.0f)));
   ASSERT_TRUE(v.defined());
   // Independent textures: each of the 24 bits differs with probability about 1/2.
   EXPECT_GT(v.value, 9.0);
@@ -54,7 +47,7 @@ TEST(PhotometricCensusTest, WrongDisparityOnRandomTextureIsAboutHalfTheBits) {
 
 TEST(PhotometricCensusTest, UndefinedWithoutAMatchInside) {
   const StereoPair pair = Shifted(0);
-  EXPECT_FALSE(Evaluate("photometric-census", Observation(pair, Constant(cv::Size(60, 30), 70.0f)))
+  EXPECT_FALSE(Evaluate("photometric-census", Observation(pair, ConstantDisparity(cv::Size(60, 30), 70.0f)))
                    .defined());
 }
 

@@ -7,6 +7,7 @@
 namespace stereoloop::metrics {
 namespace {
 
+using testing::ConstantDisparity;
 using testing::Evaluate;
 
 // I_L(x) = 10 x and I_R(x) = 10 x + 25: right pixel x shows what the left shows at x + 2.5.
@@ -24,18 +25,10 @@ StereoPair Ramps(cv::Size size) {
   return pair;
 }
 
-Disparity Constant(cv::Size size, float d) {
-  Disparity out;
-  out.value = cv::Mat(size, CV_32FC1, cv::Scalar(d));
-  out.valid = cv::Mat(size, CV_8UC1, cv::Scalar(255));
-  out.roi = cv::Rect(0, 0, size.width, size.height);
-  return out;
-}
-
 TEST(PhotometricErrorTest, SubPixelWarpOfALinearRampIsExact) {
   const cv::Size size(20, 3);
   const StereoPair pair = Ramps(size);
-  Disparity d = Constant(size, 2.5f);
+  Disparity d = ConstantDisparity(size, 2.5f);
   // An invalid pixel with a wrong value does not count.
   d.value.at<float>(1, 10) = 7.0f;
   d.valid.at<uchar>(1, 10) = 0;
@@ -48,10 +41,10 @@ TEST(PhotometricErrorTest, WrongDisparityGivesTheRampOffset) {
   const cv::Size size(20, 3);
   const StereoPair pair = Ramps(size);
   // d = 2: I_R(x - 2) = 10 x + 5, off by 5 grey levels wherever x - 2 is inside the image.
-  EXPECT_NEAR(Evaluate("photometric-error", Observation(pair, Constant(size, 2.0f))).value, 5.0,
+  EXPECT_NEAR(Evaluate("photometric-error", Observation(pair, ConstantDisparity(size, 2.0f))).value, 5.0,
               1e-4);
   // Mixed: half the pixels at 2.5 (error 0), half at 3.5 (I_R(x - 3.5) = 10 x - 10: error 10).
-  Disparity d = Constant(size, 2.5f);
+  Disparity d = ConstantDisparity(size, 2.5f);
   d.value.colRange(10, 20).setTo(3.5f);
   EXPECT_NEAR(Evaluate("photometric-error", Observation(pair, d)).value, 10.0 * 30 / (30 + 21),
               1e-4);  // Columns 3..9 (7 x 3 px) at 0, columns 10..19 (30 px) at 10.
@@ -60,8 +53,8 @@ TEST(PhotometricErrorTest, WrongDisparityGivesTheRampOffset) {
 TEST(PhotometricErrorTest, MatchesOutsideTheRightImageAreNotCounted) {
   const cv::Size size(6, 1);
   const StereoPair pair = Ramps(size);
-  EXPECT_FALSE(Evaluate("photometric-error", Observation(pair, Constant(size, 9.0f))).defined());
-  Disparity none = Constant(size, 1.0f);
+  EXPECT_FALSE(Evaluate("photometric-error", Observation(pair, ConstantDisparity(size, 9.0f))).defined());
+  Disparity none = ConstantDisparity(size, 1.0f);
   none.valid.setTo(0);
   EXPECT_FALSE(Evaluate("photometric-error", Observation(pair, none)).defined());
 }
