@@ -16,8 +16,9 @@ Usage: experiments/objectives/run.py [--out DIR] [--quick] [--threads N] [--no-t
    parameters: more gt-density without a higher gt-err-2 (a "win"). The candidates are ranked on
    the TRAIN scenes only; the best one is then reported on the held-out TEST scenes, whose ground
    truth played no part in the choice.
-4. Closed loop (unless --no-tune). `stereoloop tune` with no --objective, --controller or
-   --actuator (the recommended defaults) on every TEST scene, judged the same way.
+4. Closed loop (unless --no-tune). `stereoloop tune` with the recommended objective, actuators
+   and controller (RECOMMENDED below) on every TEST scene, judged the same way: what a controller
+   with a budget finds, not the grid's exhaustive pick.
 
 Writes OUT/report.md, OUT/study.json and OUT/tracking.png; prints the report.
 """
@@ -217,11 +218,28 @@ def judge(table, row, ref):
     return d
 
 
-def tune_default(scene, out):
+# The closed loop checked in step 4: the recommended objective over the four BM actuators of the
+# grid, with the controller the controller study found most reliable (docs/controllers_results.md).
+RECOMMENDED = {
+    "objective": "density+2*lr-consistency+2*outlier-fraction",
+    "actuators": ["uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
+                  "speckleWindowSize=0:200"],
+    "controller": "nlopt:LN_SBPLX",
+    "budget": 150,
+}
+
+
+def tune_recommended(scene, out):
     folder, ndisp, _ = SCENES[scene]
     if not os.path.exists(os.path.join(out, "result.json")):
         cmd = [BIN, "tune", "--scene", os.path.join(DATA, folder), "--matcher", "opencv-bm",
-               "--set", f"numDisparities={ndisp}", "--seed", "1", "--no-plot", "--out", out]
+               "--set", f"numDisparities={ndisp}", "--objective", RECOMMENDED["objective"],
+               "--controller", RECOMMENDED["controller"], "--budget",
+               str(RECOMMENDED["budget"]), "--seed", "1", "--no-plot", "--out", out]
+        for f in FIXED:
+            cmd += ["--set", f]
+        for a in RECOMMENDED["actuators"]:
+            cmd += ["--actuator", a]
         run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if run.returncode != 0:
             sys.exit(f"stereoloop tune failed ({' '.join(cmd)}):\n{run.stderr}")
@@ -334,7 +352,7 @@ def main():
     loop = {}
     if not args.no_tune:
         for s in test:
-            r = tune_default(s, os.path.join(args.out, "tune", s))
+            r = tune_recommended(s, os.path.join(args.out, "tune", s))
             table = data[s][0]
             ref = default_row(table)
             loop[s] = {k: r["metrics"].get(k) for k in ("gt-bad-2", "gt-err-2", "gt-density")}
@@ -395,8 +413,9 @@ def main():
              f"oracle {fmt(float(np.mean([constrained[s][GT] for s in train])))} and "
              f"{fmt(float(np.mean([constrained[s][GT] for s in test])))}.")
     if loop:
-        L.append("\n### `stereoloop tune` with its defaults (no --objective/--controller/"
-                 "--actuator) on the test scenes\n")
+        L.append(f"\n### The closed loop: `stereoloop tune --objective {RECOMMENDED['objective']} "
+                 f"--controller {RECOMMENDED['controller']} --budget {RECOMMENDED['budget']}` "
+                 f"over {', '.join(RECOMMENDED['actuators'])} on the test scenes\n")
         L.append("| scene | evaluations | gt-bad-2 | gt-err-2 | gt-density | default gt-bad-2 "
                  "| default gt-err-2 | default gt-density | constrained oracle gt-bad-2 "
                  "| win vs default |")
@@ -407,7 +426,13 @@ def main():
                      f"| {fmt(r['gt-density'])} | {fmt(d[GT])} | {fmt(d['gt-err-2'])} "
                      f"| {fmt(d['gt-density'])} | {fmt(constrained[s][GT])} "
                      f"| {'yes' if r['win'] else 'no'} |")
-        L.append(f"\nObjective used by `tune`: `{loop[test[0]]['objective']}`.")
+        wins = sum(loop[s]["win"] for s in test)
+        L.append(f"\nWins against OpenCV's default: {wins}/{len(test)}; mean gt-bad-2 "
+                 f"{fmt(float(np.mean([loop[s][GT] for s in test])))} (default "
+                 f"{fmt(float(np.mean([default[s][GT] for s in test])))}, constrained oracle "
+                 f"{fmt(float(np.mean([constrained[s][GT] for s in test])))}); median "
+                 f"{fmt(float(np.median([loop[s]['evaluations'] for s in test])), 0)} "
+                 f"evaluations.")
     report = "\n".join(L) + "\n"
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "report.md"), "w") as f:
