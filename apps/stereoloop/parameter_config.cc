@@ -1,13 +1,12 @@
 #include "parameter_config.h"
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
 #include "cli_common.h"
 #include "stereoloop/error.h"
+#include "stereoloop/io.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
 
@@ -22,18 +21,6 @@ std::string MatcherForOpenCvName(const std::string& tag) {
   if (tag == "StereoMatcher.BM") return "opencv-bm";
   if (tag == "StereoMatcher.SGBM") return "opencv-sgbm";
   return "";
-}
-
-std::string ReadWholeFile(const fs::path& file) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) {
-    throw IoError("--config '" + file.string() + "' does not exist or is not a file");
-  }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError("--config '" + file.string() + "' cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 std::string ScalarOf(const YAML::Node& node, const fs::path& file, const std::string& key) {
@@ -66,7 +53,7 @@ void ReadParameterMap(const YAML::Node& map, const fs::path& file, ParameterConf
 }  // namespace
 
 ParameterConfig ReadParameterConfig(const fs::path& file, const std::string& matcher_hint) {
-  std::string text = ReadWholeFile(file);
+  std::string text = ReadTextFile(file, "--config");
   // FileStorage writes the non-standard directive "%YAML:1.0", which yaml-cpp rejects.
   const bool opencv_directive = text.rfind("%YAML:", 0) == 0;
   if (opencv_directive) text.erase(0, text.find('\n') == std::string::npos ? text.size()

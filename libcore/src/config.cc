@@ -2,10 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <set>
-#include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
@@ -344,15 +342,7 @@ RunConfig ParseConfig(const std::string& yaml, const std::string& origin,
 }
 
 RunConfig ReadConfig(const fs::path& file, const std::string& matcher_hint, bool check) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) {
-    throw IoError("config '" + file.string() + "' does not exist or is not a file");
-  }
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError("config '" + file.string() + "' cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseConfig(text.str(), file.string(), matcher_hint, check);
+  return ParseConfig(ReadTextFile(file, "config"), file.string(), matcher_hint, check);
 }
 
 void CheckConfig(const RunConfig& c, const std::string& origin) {

@@ -1,13 +1,12 @@
 #include "scenes/calibration.h"
 
 #include <cmath>
-#include <fstream>
 #include <sstream>
-#include <system_error>
 #include <vector>
 
 #include "stereoloop/text.h"
 #include "stereoloop/error.h"
+#include "stereoloop/io.h"
 
 namespace fs = std::filesystem;
 
@@ -56,18 +55,6 @@ bool HasLineStarting(const std::string& text, const std::string& prefix) {
 }
 
 }  // namespace
-
-std::string ReadTextFile(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    throw IoError("cannot read '" + path.string() + "': no such file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot read '" + path.string() + "': cannot open it");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 Calibration ParseMiddEval3Calib(const std::string& text, const std::string& what) {
   const auto kv = KeyValues(text);

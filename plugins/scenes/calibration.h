@@ -58,7 +58,4 @@ Calibration ReadKittiCalib(const std::filesystem::path& path, KittiPair pair);
 // both; otherwise the one present is used. Throws IoError when the file is neither.
 Calibration ReadCalibrationFile(const std::filesystem::path& path, KittiPair preferred);
 
-// The whole text of a small file; throws IoError naming it when missing or unreadable.
-std::string ReadTextFile(const std::filesystem::path& path);
-
 }  // namespace stereoloop::scenes

@@ -52,6 +52,13 @@ void WriteDisparityColor(const std::filesystem::path& path, const Disparity& dis
 long WritePly(const std::filesystem::path& path, const Observation& observation,
               bool horopter_only);
 
+// ---- text files ------------------------------------------------------------------------------
+
+// The whole content of a small text file (read in binary mode: no newline translation). Throws
+// IoError "cannot read ROLE 'PATH': no such file" (or "...: cannot open it"); `role` says what
+// the file is for ("config", "--config"; empty: nothing).
+std::string ReadTextFile(const std::filesystem::path& path, const std::string& role = "");
+
 // ---- atomic writes -------------------------------------------------------------------------
 
 // Calls write(tmp) with a temporary path in the same folder that has the same extension, then
