@@ -11,6 +11,7 @@
 
 #include "cli_common.h"
 #include "csv.h"
+#include "loop_options.h"
 #include "matcher_options.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/error.h"
@@ -341,7 +342,8 @@ void ParseObjectives(const Reader& r, const YAML::Node& node, Experiment* e) {
       for (const auto& c : o.constraints) o.label += "," + c;
     }
     try {
-      Objective::Parse(o.expression.empty() ? "p8-entropy" : o.expression, o.constraints);
+      Objective::Parse(o.expression.empty() ? kDefaultObjectiveMetric : o.expression,
+                       o.constraints);
     } catch (const Error& error) {
       r.Fail(o.key, error.what());
     }

@@ -268,7 +268,8 @@ std::map<std::string, Scene> LoadExperimentScenes(const Experiment& e) {
   }
   for (const auto& o : e.objectives) {
     const Objective objective =
-        Objective::Parse(o.expression.empty() ? "p8-entropy" : o.expression, o.constraints);
+        Objective::Parse(o.expression.empty() ? kDefaultObjectiveMetric : o.expression,
+                         o.constraints);
     for (const auto& name : objective.MetricNames()) {
       if (!MetricRegistry::Instance().Create(name)->Info().needs_ground_truth) continue;
       for (const auto& s : e.scenes) {

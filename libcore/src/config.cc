@@ -472,9 +472,12 @@ std::string FormatConfig(const RunConfig& c) {
   }
   if (c.max_evaluations || c.time_limit_seconds || c.threads) {
     out << YAML::Key << "budget" << YAML::Value << YAML::BeginMap;
-    if (c.max_evaluations) out << YAML::Key << "max_evaluations" << YAML::Value << *c.max_evaluations;
+    if (c.max_evaluations) {
+      out << YAML::Key << "max_evaluations" << YAML::Value << *c.max_evaluations;
+    }
     if (c.time_limit_seconds) {
-      out << YAML::Key << "time_limit_seconds" << YAML::Value << FormatDouble(*c.time_limit_seconds);
+      out << YAML::Key << "time_limit_seconds" << YAML::Value
+          << FormatDouble(*c.time_limit_seconds);
     }
     if (c.threads) out << YAML::Key << "threads" << YAML::Value << *c.threads;
     out << YAML::EndMap;
