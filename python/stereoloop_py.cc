@@ -30,7 +30,6 @@ namespace stereoloop::python {
 
 namespace {
 
-constexpr double kDefaultVoxelFraction = 0.5;  // As `stereoloop tune`'s default objective.
 
 // ---- numpy <-> cv::Mat ------------------------------------------------------------------------
 
@@ -305,20 +304,20 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
     MatcherPlant probe(pair, matcher->Clone(), start, acts, Objective::Parse("voxel-count"),
                        probe_options);
     const MetricValue v = probe.Evaluate(probe.DefaultPoint()).metrics.at("voxel-count");
-    if (v.defined() && std::isfinite(v.value) && v.value > 0.0) {
+    if (const std::optional<Constraint> c = DefaultVoxelConstraint(v)) {
       start_voxels = v.value;
-      const Constraint c{"voxel-count", Constraint::Op::kGreaterEqual,
-                         kDefaultVoxelFraction * v.value};
-      all_constraints.insert(all_constraints.begin(), c.ToString());
-      note = "default GT-free objective: p8-entropy subject to " + c.ToString();
+      all_constraints.insert(all_constraints.begin(), c->ToString());
+      note = "default GT-free objective: p8-entropy subject to " + c->ToString();
     } else {
       note = "default GT-free objective: p8-entropy; no voxel-count constraint (the start point "
              "has no voxel in the horopter)";
     }
   }
   const Objective objective =
-      Objective::Parse(objective_text.empty() ? "p8-entropy" : objective_text, all_constraints);
+      Objective::Parse(objective_text.empty() ? kDefaultObjectiveMetric : objective_text,
+                       all_constraints);
   MatcherPlant plant(pair, matcher->Clone(), start, acts, objective, plant_options);
+  plant.CheckStartPoint();
   if (!controller->IsValid(plant, &why)) {
     throw InvalidArgument("controller '" + controller_name + "' cannot run this loop: " + why);
   }

@@ -240,14 +240,12 @@ Loop BuildLoop(LoopRequest request, const Scene& scene, const ConfiguredMatcher&
                                           loop.actuators, loop.objective, plant_options);
   };
   loop.plant = make_plant();
-  // The start point must be a legal parameter set: a rule broken by fixed parameters (SGBM's
-  // P2 > P1 with P2 left at its default, say) would make every point of the search degenerate.
+  // A rule broken by fixed parameters (SGBM's P2 > P1 with P2 left at its default, say) would
+  // make every point of the search degenerate.
   try {
-    spec.CheckValid(loop.plant->ToParameters(loop.plant->DefaultPoint()), scene.pair.size());
+    loop.plant->CheckStartPoint();
   } catch (const InvalidArgument& e) {
-    throw InvalidArgument(std::string("the start point of the search is not a legal parameter "
-                                      "set: ") +
-                          e.what() +
+    throw InvalidArgument(std::string(e.what()) +
                           "; change the fixed values with --set, or make one of them an "
                           "--actuator");
   }
@@ -265,12 +263,10 @@ Loop BuildLoop(LoopRequest request, const Scene& scene, const ConfiguredMatcher&
     const Evaluation start = probe.Evaluate(probe.DefaultPoint());
     const MetricValue& voxels = start.metrics.at("voxel-count");
     std::vector<std::string> constraints = request.constraints;
-    if (voxels.defined() && std::isfinite(voxels.value) && voxels.value > 0.0) {
+    if (const std::optional<Constraint> c = DefaultVoxelConstraint(voxels)) {
       loop.start_voxel_count = voxels.value;
-      const Constraint c{"voxel-count", Constraint::Op::kGreaterEqual,
-                         kDefaultVoxelFraction * voxels.value};
-      constraints.insert(constraints.begin(), c.ToString());
-      loop.objective_note = "default GT-free objective: p8-entropy subject to " + c.ToString() +
+      constraints.insert(constraints.begin(), c->ToString());
+      loop.objective_note = "default GT-free objective: p8-entropy subject to " + c->ToString() +
                             " (half the voxel count " + std::to_string(std::llround(voxels.value)) +
                             " measured at the start point before tuning)";
     } else {

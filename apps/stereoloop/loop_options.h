@@ -30,11 +30,8 @@ namespace stereoloop::cli {
 inline constexpr const char* kDefaultController = "es";
 // The paper's actuator.
 inline constexpr const char* kDefaultActuator = "uniquenessRatio";
-// The recommended GT-free objective: the paper's p8 entropy of the horopter segmentation, with
-// voxel-count >= kDefaultVoxelFraction x the voxel count at the start point (measured once before
-// the loop runs), so that emptying the segmentation cannot look like an improvement.
-inline constexpr const char* kDefaultObjectiveMetric = "p8-entropy";
-inline constexpr double kDefaultVoxelFraction = 0.5;
+// The default objective (kDefaultObjectiveMetric with DefaultVoxelConstraint) is libcore's
+// (objective.h): tune measures the voxel count once at the start point before the loop runs.
 
 struct LoopOptions {
   enum class Mode {

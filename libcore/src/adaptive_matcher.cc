@@ -18,8 +18,6 @@ namespace {
 // library does not depend on the CLI.
 constexpr const char* kDefaultController = "es";
 constexpr const char* kDefaultActuator = "uniquenessRatio";
-constexpr const char* kDefaultObjective = "p8-entropy";
-constexpr double kDefaultVoxelFraction = 0.5;
 // Weight of the newest sample in the running estimate of the adaptation time.
 constexpr double kEstimateWeight = 0.2;
 
@@ -45,7 +43,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
     for (const auto& a : config_.actuators) actuators_.push_back(Actuator::Parse(a.ToText(spec), spec));
   }
   default_objective_ = config_.objective.empty();
-  objective_ = Objective::Parse(default_objective_ ? kDefaultObjective : config_.objective,
+  objective_ = Objective::Parse(default_objective_ ? kDefaultObjectiveMetric : config_.objective,
                                 config_.constraints);
   if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
 
@@ -122,7 +120,7 @@ void AdaptiveMatcher::Start() {
   last_good_.clear();
   size_ = cv::Size();
   if (default_objective_) {
-    objective_ = Objective::Parse(kDefaultObjective, config_.constraints);
+    objective_ = Objective::Parse(kDefaultObjectiveMetric, config_.constraints);
     if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
   }
   frame_ = AdaptiveFrame();
@@ -232,14 +230,11 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
     if (adaptive) {
       if (default_objective_ && stats_.frames == 0) {
         // As `stereoloop tune`: the segmentation may not shrink below half the first frame's.
-        const MetricValue& voxels = f.metrics.at("voxel-count");
-        if (voxels.defined() && std::isfinite(voxels.value) && voxels.value > 0.0) {
+        const std::optional<Constraint> c = DefaultVoxelConstraint(f.metrics.at("voxel-count"));
+        if (c) {
           std::vector<std::string> constraints = config_.constraints;
-          constraints.insert(constraints.begin(),
-                             Constraint{"voxel-count", Constraint::Op::kGreaterEqual,
-                                        kDefaultVoxelFraction * voxels.value}
-                                 .ToString());
-          objective_ = Objective::Parse(kDefaultObjective, constraints);
+          constraints.insert(constraints.begin(), c->ToString());
+          objective_ = Objective::Parse(kDefaultObjectiveMetric, constraints);
           if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
         }
       }

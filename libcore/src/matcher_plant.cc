@@ -158,6 +158,16 @@ std::vector<double> MatcherPlant::ToNormalized(const ParameterSet& values) const
 
 std::vector<double> MatcherPlant::DefaultPoint() const { return Snap(ToNormalized(fixed_)); }
 
+void MatcherPlant::CheckStartPoint() const {
+  try {
+    prototype_->Spec().CheckValid(ToParameters(DefaultPoint()), pair_->size());
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("the start point of the search is not a legal parameter "
+                                      "set: ") +
+                          e.what());
+  }
+}
+
 void MatcherPlant::SetFrame(const StereoPair& pair, int frame) {
   if (pair.size() != pair_->size()) {
     throw InvalidArgument("frame " + std::to_string(frame) + " of scene '" + pair.name +

@@ -70,6 +70,14 @@ Constraint Constraint::Parse(const std::string& text) {
   return c;
 }
 
+std::optional<Constraint> DefaultVoxelConstraint(const MetricValue& start_voxels) {
+  if (!start_voxels.defined() || !std::isfinite(start_voxels.value) || start_voxels.value <= 0.0) {
+    return std::nullopt;
+  }
+  return Constraint{"voxel-count", Constraint::Op::kGreaterEqual,
+                    kDefaultVoxelFraction * start_voxels.value};
+}
+
 std::string Constraint::ToString() const {
   return metric + (op == Op::kGreaterEqual ? ">=" : "<=") + FormatNumber(bound);
 }

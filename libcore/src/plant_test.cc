@@ -185,5 +185,21 @@ TEST(MatcherPlantSgbmTest, PointsBreakingARuleGetTheDegenerateCost) {
   EXPECT_FALSE(good.cost.degenerate);
 }
 
+TEST(MatcherPlantSgbmTest, StartPointBreakingARuleIsRefused) {
+  const StereoPair pair = LoadScene("synthetic:width=160,height=120");
+  auto matcher = MatcherRegistry::Instance().Create("opencv-sgbm");
+  std::vector<Actuator> acts{Actuator::Parse("uniquenessRatio=0:30", matcher->Spec())};
+  // P1 fixed above P2: no actuator value can mend it.
+  MatcherPlant plant(pair, std::move(matcher), {{"numDisparities", 32}, {"P1", 900}, {"P2", 800}},
+                     acts, Objective::Parse("p8-entropy"), {});
+  try {
+    plant.CheckStartPoint();
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("start point of the search is not a legal parameter set"));
+    EXPECT_THAT(e.what(), HasSubstr("P2"));
+  }
+}
+
 }  // namespace
 }  // namespace stereoloop

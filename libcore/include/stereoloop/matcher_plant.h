@@ -62,6 +62,11 @@ class MatcherPlant : public Plant {
   ParameterSet ToParameters(const std::vector<double>& x) const;
   // Normalised point of the given parameter values (actuators only; others ignored).
   std::vector<double> ToNormalized(const ParameterSet& values) const;
+  // Throws InvalidArgument ("the start point of the search is not a legal parameter set: ...")
+  // when DefaultPoint() breaks a rule of the matcher's spec. Other points may break rules (they
+  // get the degenerate cost), but a start that does usually means fixed parameters break it, and
+  // then every point of the search is degenerate: loops check this before they run.
+  void CheckStartPoint() const;
   // Names measured at each evaluation: the objective's, then the extra ones.
   const std::vector<std::string>& metric_names() const { return metric_names_; }
 

@@ -3,6 +3,7 @@
 
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,16 @@ struct Constraint {
   static Constraint Parse(const std::string& text);
   std::string ToString() const;
 };
+
+// The default GT-free objective of the closed loop (tune, the Python module, AdaptiveMatcher):
+// the paper's p8 entropy of the horopter segmentation, subject to voxel-count >=
+// kDefaultVoxelFraction x the voxel count measured at the start, so that emptying the
+// segmentation cannot look like an improvement. docs/results.md measures alternatives.
+inline constexpr const char* kDefaultObjectiveMetric = "p8-entropy";
+inline constexpr double kDefaultVoxelFraction = 0.5;
+// The default objective's constraint for the voxel count measured at the start; nullopt when that
+// count is undefined, not finite or zero (then the default objective has no constraint).
+std::optional<Constraint> DefaultVoxelConstraint(const MetricValue& start_voxels);
 
 // Information about how one metric enters the cost.
 struct MetricScale {
