@@ -2,8 +2,10 @@
 //   OpenCvBm       one full compute through the opencv-bm plugin;
 //   FastBmFull     one full compute of fast-bm with emptied caches (all three stages);
 //   FastBmStage3   one compute after a uniquenessRatio change (stage 3 only);
-//   FastBmSweepU   101 computes, uniquenessRatio 0..100, from empty caches;
-//   FastBmSweep2D  808 computes, uniquenessRatio 0..100 x 8 textureThreshold values.
+//   FastBmSweepU   101 computes, uniquenessRatio 0..100, from emptied caches;
+//   FastBmSweep2D  808 computes, uniquenessRatio 0..100 x 8 textureThreshold values;
+//   FastBmHash     the content hash of both views that every compute takes to find its cache
+//                  entries (part of the stage-3 recompute: the floor of a cached evaluation).
 // Each at 1 thread and at all cores (OpenCV's threads and a TBB arena both limited), on teddy
 // (64 disparities), a synthetic 640x480 pair (64) and KITTI 000070 (128). A sweep at all cores
 // runs its evaluations on TBB with one clone per thread, as MatcherPlant does. scripts/bench
@@ -22,6 +24,7 @@
 #include <vector>
 
 #include "matchers/fast_bm.h"
+#include "matchers/fast_bm_cache.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
@@ -70,6 +73,14 @@ void WithThreads(int threads, F&& body) {
   arena.execute(body);
 }
 
+// Empties fast-bm's stage caches, so that every stage runs again (as on a new frame), in recycled
+// memory (the evicted buffers are kept as spares), as cv::StereoBM keeps its buffers between
+// computes.
+void EmptyCaches(matchers::FastBm* m) {
+  m->cache()->prefiltered.Clear();
+  m->cache()->searches.Clear();
+}
+
 // The evaluations of a sweep: serial on one thread, on TBB with per-thread clones otherwise.
 void Sweep(const Matcher& prototype, const StereoPair& pair,
            const std::vector<ParameterSet>& points, int threads) {
@@ -106,10 +117,7 @@ void Register(const BenchScene& s, int threads) {
                                  matchers::FastBm m;
                                  WithThreads(threads, [&] {
                                    for (auto _ : st) {
-                                     // Empty caches: every stage runs (as on a new frame), in
-                                     // recycled memory as OpenCV's.
-                                     m.cache()->prefiltered.Clear();
-                                     m.cache()->searches.Clear();
+                                     EmptyCaches(&m);
                                      benchmark::DoNotOptimize(m.Compute(pair, base));
                                    }
                                  });
@@ -132,6 +140,16 @@ void Register(const BenchScene& s, int threads) {
                                })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
+  benchmark::RegisterBenchmark(("FastBmHash" + suffix).c_str(),
+                               [&s](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 for (auto _ : st) {
+                                   benchmark::DoNotOptimize(
+                                       matchers::fast_bm::HashPair(pair.left, pair.right));
+                                 }
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   benchmark::RegisterBenchmark(("FastBmSweepU" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {
                                  const StereoPair& pair = Pair(s);
@@ -141,9 +159,10 @@ void Register(const BenchScene& s, int threads) {
                                    p["uniquenessRatio"] = u;
                                    points.push_back(p);
                                  }
+                                 matchers::FastBm prototype;
                                  WithThreads(threads, [&] {
                                    for (auto _ : st) {
-                                     const matchers::FastBm prototype;  // Empty caches each sweep.
+                                     EmptyCaches(&prototype);
                                      Sweep(prototype, pair, points, threads);
                                    }
                                  });
@@ -162,9 +181,10 @@ void Register(const BenchScene& s, int threads) {
                                      points.push_back(p);
                                    }
                                  }
+                                 matchers::FastBm prototype;
                                  WithThreads(threads, [&] {
                                    for (auto _ : st) {
-                                     const matchers::FastBm prototype;
+                                     EmptyCaches(&prototype);
                                      Sweep(prototype, pair, points, threads);
                                    }
                                  });

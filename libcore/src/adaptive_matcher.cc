@@ -251,10 +251,12 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
       f.adapted = true;
     }
   }
-  // Invalid pixels read NaN; the inverted mask buffer is reused between frames.
+  // Invalid pixels read NaN, in a map of the frame's own: the matcher's may be shared with its
+  // caches (Disparity is read-only), and a caller may keep earlier frames.
   f.disparity = observation.disparity();
-  cv::bitwise_not(f.disparity.valid, invalid_);
-  f.disparity.value.setTo(std::numeric_limits<float>::quiet_NaN(), invalid_);
+  cv::Mat value(size_, CV_32FC1, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  f.disparity.value.copyTo(value, f.disparity.valid);
+  f.disparity.value = value;
   const Clock::time_point t2 = Clock::now();
   f.adaptation_ms = measure && f.skipped.empty() ? Ms(t1, t2) : 0.0;
   f.total_ms = Ms(t0, t2);

@@ -52,7 +52,7 @@ Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
   const fast_bm::BmParams p = fast_bm::BmParams::From(v);
 
   const auto image = static_cast<int64_t>(fast_bm::HashPair(pair.left, pair.right));
-  fast_bm::FutureCache<fast_bm::PrefilteredPair>::Key key = {image,
+  fast_bm::OnceCache<fast_bm::PrefilteredPair>::Key key = {image,
                                                              pair.size().width,
                                                              pair.size().height,
                                                              p.prefilter_type,

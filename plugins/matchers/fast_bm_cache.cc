@@ -2,7 +2,6 @@
 
 #include <tbb/task_arena.h>
 
-#include <chrono>
 #include <cstring>
 
 namespace stereoloop::matchers::fast_bm {
@@ -43,42 +42,25 @@ uint64_t HashPair(const cv::Mat& left, const cv::Mat& right) {
 }
 
 template <typename Value>
-void FutureCache<Value>::EraseLocked(typename std::map<Key, Entry>::iterator it) {
-  Ptr value;
-  const bool reusable =
-      it->second.waiters == 0 &&
-      it->second.value.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
-  if (reusable) {
-    try {
-      value = it->second.value.get();
-    } catch (...) {
-      value.reset();
-    }
-  }
+void OnceCache<Value>::EraseLocked(typename std::map<Key, Entry>::iterator it) {
+  // Only the map holds the slot (no caller is computing or reading it) and only the slot holds
+  // the value (no result refers to it): its buffers can be reused.
+  const std::shared_ptr<Slot> slot = std::move(it->second.slot);
   entries_.erase(it);
-  // Held only here now: no caller can read it any more.
-  if (value && value.use_count() == 1) spare_ = std::move(value);
+  if (slot.use_count() == 1 && slot->value && slot->value.use_count() == 1) {
+    spare_ = std::move(slot->value);
+  }
 }
 
 template <typename Value>
-typename FutureCache<Value>::Ptr FutureCache<Value>::Get(const Key& key, const Compute& compute,
-                                                         bool* computed) {
-  std::shared_future<Ptr> future;
-  std::promise<Ptr> promise;
-  Ptr spare;
+typename OnceCache<Value>::Ptr OnceCache<Value>::Get(const Key& key, const Compute& compute,
+                                                       bool* computed) {
+  std::shared_ptr<Slot> slot;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = entries_.find(key);
-    if (it != entries_.end()) {
-      it->second.last_use = ++clock_;
-      if (computed != nullptr) *computed = false;
-      if (it->second.value.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
-        return it->second.value.get();
-      }
-      ++it->second.waiters;
-      future = it->second.value;
-    } else {
-      entries_[key] = Entry{promise.get_future().share(), ++clock_, 0};
+    if (it == entries_.end()) {
+      it = entries_.emplace(key, Entry{std::make_shared<Slot>(), ++clock_}).first;
       while (entries_.size() > capacity_) {
         auto oldest = entries_.begin();
         for (auto e = entries_.begin(); e != entries_.end(); ++e) {
@@ -86,51 +68,51 @@ typename FutureCache<Value>::Ptr FutureCache<Value>::Get(const Key& key, const C
         }
         EraseLocked(oldest);
       }
-      spare = std::move(spare_);
+    }
+    it->second.last_use = ++clock_;
+    slot = it->second.slot;
+    if (slot->value) {
+      if (computed != nullptr) *computed = false;
+      return slot->value;
     }
   }
-  if (future.valid()) {
-    // Another thread computes it: wait, then stop counting as a waiter.
-    struct Done {
-      FutureCache* cache;
-      const Key& key;
-      ~Done() {
-        std::lock_guard<std::mutex> lock(cache->mutex_);
-        auto it = cache->entries_.find(key);
-        if (it != cache->entries_.end()) --it->second.waiters;
-      }
-    } done{this, key};
-    return future.get();
-  }
-  if (computed != nullptr) *computed = true;
+  bool ran = false;
   try {
-    Ptr value = tbb::this_task_arena::isolate(
-        [&] { return std::make_shared<const Value>(compute(spare.get())); });
-    spare.reset();
-    promise.set_value(value);
-    return value;
+    tbb::collaborative_call_once(slot->once, [&] {
+      ran = true;
+      Ptr spare;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        spare = std::move(spare_);
+      }
+      Ptr value = tbb::this_task_arena::isolate(
+          [&] { return std::make_shared<const Value>(compute(spare.get())); });
+      std::lock_guard<std::mutex> lock(mutex_);
+      slot->value = std::move(value);
+    });
   } catch (...) {
-    promise.set_exception(std::current_exception());
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = entries_.find(key);
-    if (it != entries_.end()) entries_.erase(it);
+    if (it != entries_.end() && it->second.slot == slot) entries_.erase(it);
     throw;
   }
+  if (computed != nullptr) *computed = ran;
+  return slot->value;
 }
 
 template <typename Value>
-void FutureCache<Value>::Clear() {
+void OnceCache<Value>::Clear() {
   std::lock_guard<std::mutex> lock(mutex_);
   while (!entries_.empty()) EraseLocked(entries_.begin());
 }
 
 template <typename Value>
-std::size_t FutureCache<Value>::size() const {
+std::size_t OnceCache<Value>::size() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return entries_.size();
 }
 
-template class FutureCache<PrefilteredPair>;
-template class FutureCache<SearchResult>;
+template class OnceCache<PrefilteredPair>;
+template class OnceCache<SearchResult>;
 
 }  // namespace stereoloop::matchers::fast_bm

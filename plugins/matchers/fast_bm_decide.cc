@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 
 namespace stereoloop::matchers::fast_bm {
 namespace {
@@ -15,53 +16,62 @@ inline bool Accepted(int texture, int rejecting_ratio, int texture_threshold, in
   return texture >= texture_threshold && u < rejecting_ratio;
 }
 
-// Without left-right check and speckle filter: value, valid and margin in one pass.
+// valid[x] = 255 where texture[x] >= t and ratio[x] > u, else 0, for x in [a, b): 16 pixels per
+// step with OpenCV's universal intrinsics (explicit 128-bit types, as the search), the tail
+// scalar. GCC does not vectorise the scalar form: the byte stores may alias the inputs.
+void MaskRow(const ushort* texture, const uchar* ratio, ushort t, uchar u, int a, int b,
+             uchar* valid) {
+  int x = a;
+#if CV_SIMD128
+  const cv::v_uint16x8 vt = cv::v_setall_u16(t);
+  const cv::v_uint8x16 vu = cv::v_setall_u8(u);
+  for (; x + 16 <= b; x += 16) {
+    // Saturating pack: a 0xffff lane becomes 255, a 0 lane 0.
+    const cv::v_uint8x16 textured =
+        cv::v_pack(cv::v_load(texture + x) >= vt, cv::v_load(texture + x + 8) >= vt);
+    cv::v_store(valid + x, textured & (cv::v_load(ratio + x) > vu));
+  }
+#endif
+  for (; x < b; ++x) valid[x] = texture[x] >= t && ratio[x] > u ? uchar{255} : uchar{0};
+}
+
+// Without left-right check and speckle filter: only the valid mask is new. The value and margin
+// maps are stage 2's own buffers, shared read-only (Disparity's contract): a uniqueness or texture
+// change reads 3 bytes and writes 1 byte per pixel.
 Disparity DecideDirect(const SearchResult& search, const BmParams& p, const BmGeometry& g) {
   const cv::Size size = search.disparity16.size();
   Disparity out;
-  // Every pixel is written once below (no zero-fill pass first).
-  out.value.create(size, CV_32FC1);
-  out.valid.create(size, CV_8UC1);
-  out.uniqueness_margin.create(size, CV_32FC1);
+  out.value = search.value;
+  out.uniqueness_margin = search.margin;
+  out.valid.create(size, CV_8UC1);  // Every pixel is written once below (no zero-fill first).
   out.roi = cv::Rect(0, 0, size.width, size.height);
-  const int u = p.uniqueness_ratio, t = p.texture_threshold;
   // Valid ROI columns that the search reached (with minDisparity < 0 it stops at
   // width + minDisparity, inside the ROI).
   const int x0 = std::max(g.roi.x, g.search_x0);
   const int x1 = std::max(x0, std::min(g.roi.x + g.roi.width, g.search_x1));
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, size.height, 32), [&](const tbb::blocked_range<int>& r) {
-        for (int y = r.begin(); y < r.end(); ++y) {
-          float* value = out.value.ptr<float>(y);
-          uchar* valid = out.valid.ptr<uchar>(y);
-          float* margin = out.uniqueness_margin.ptr<float>(y);
-          const bool searched = y >= g.rows_y0 && y < g.rows_y1;
-          const int a = searched ? x0 : size.width, b = searched ? x1 : size.width;
-          std::fill(value, value + a, 0.0f);
-          std::fill(valid, valid + a, uchar{0});
-          std::fill(margin, margin + a, 0.0f);
-          if (searched) {
-            const short* disp = search.disparity16.ptr<short>(y);
-            const uchar* ratio = search.rejecting_ratio.ptr<uchar>(y);
-            const ushort* texture = search.texture.ptr<ushort>(y);
-            const float* margin_in = search.margin.ptr<float>(y);
-            // Branch-free so that GCC vectorises it; x / 16 is exact, as in FromFixedPoint.
-            const ushort t16 = static_cast<ushort>(t);
-            const uchar u8 = static_cast<uchar>(u);
-            for (int x = a; x < b; ++x) {
-              valid[x] =
-                  static_cast<uchar>(-static_cast<int>((texture[x] >= t16) & (ratio[x] > u8)));
-            }
-            for (int x = a; x < b; ++x) {
-              value[x] = valid[x] != 0 ? static_cast<float>(disp[x]) * 0.0625f : 0.0f;
-              margin[x] = valid[x] != 0 ? margin_in[x] : 0.0f;
-            }
-          }
-          std::fill(value + b, value + size.width, 0.0f);
-          std::fill(valid + b, valid + size.width, uchar{0});
-          std::fill(margin + b, margin + size.width, 0.0f);
-        }
-      });
+  const ushort t16 = static_cast<ushort>(p.texture_threshold);
+  const uchar u8 = static_cast<uchar>(p.uniqueness_ratio);
+  auto rows = [&](int y_begin, int y_end) {
+    for (int y = y_begin; y < y_end; ++y) {
+      uchar* valid = out.valid.ptr<uchar>(y);
+      const bool searched = y >= g.rows_y0 && y < g.rows_y1;
+      const int a = searched ? x0 : size.width, b = searched ? x1 : size.width;
+      std::fill(valid, valid + a, uchar{0});
+      if (searched) {
+        MaskRow(search.texture.ptr<ushort>(y), search.rejecting_ratio.ptr<uchar>(y), t16, u8, a, b,
+                valid);
+      }
+      std::fill(valid + b, valid + size.width, uchar{0});
+    }
+  };
+  // One pass of a few bytes per pixel: below about 256 K pixels a parallel loop costs more in
+  // scheduling than it saves (and a sweep already runs its evaluations in parallel).
+  if (size.area() < (1 << 18)) {
+    rows(0, size.height);
+  } else {
+    tbb::parallel_for(tbb::blocked_range<int>(0, size.height, 64),
+                      [&](const tbb::blocked_range<int>& r) { rows(r.begin(), r.end()); });
+  }
   return out;
 }
 
@@ -120,8 +130,7 @@ Disparity Decide(const SearchResult& search, const BmParams& p) {
   if (speckle) cv::filterSpeckles(disp16, filtered, p.speckle_window_size, p.speckle_range);
 
   Disparity out = Disparity::FromFixedPoint(disp16, p.min_disparity);
-  out.uniqueness_margin = cv::Mat::zeros(size, CV_32FC1);
-  search.margin.copyTo(out.uniqueness_margin, out.valid);
+  out.uniqueness_margin = search.margin;  // Shared read-only, as in DecideDirect.
   return out;
 }
 

@@ -8,10 +8,12 @@
 
 namespace stereoloop::matchers::fast_bm {
 
-// Exactly what Disparity::FromFixedPoint gives for cv::StereoBM's output with these parameters,
-// plus uniqueness_margin. Reads only the stage-3 parameters of `p` (the others must be those
-// `search` was made with). Without the left-right check and the speckle filter, which need BM's
-// 16-bit map, the map is written directly in one pass.
+// The valid mask and valid values of Disparity::FromFixedPoint on cv::StereoBM's output with these
+// parameters, plus uniqueness_margin. Reads only the stage-3 parameters of `p` (the others must be
+// those `search` was made with). The value and margin maps are `search`'s buffers, shared
+// read-only (their invalid pixels hold the search's values, which Disparity leaves unspecified).
+// Without the left-right check and the speckle filter, which need BM's 16-bit map, only the valid
+// mask is written, in one pass.
 Disparity Decide(const SearchResult& search, const BmParams& p);
 
 }  // namespace stereoloop::matchers::fast_bm

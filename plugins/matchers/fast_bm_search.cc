@@ -141,6 +141,7 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
     int* out_best = out->best.ptr<int>(y);
     uchar* out_ratio = out->rejecting_ratio.ptr<uchar>(y);
     float* out_margin = out->margin.ptr<float>(y);
+    float* out_value = out->value.ptr<float>(y);
 
     std::fill(sad, sad + nd, T(0));
     for (int i = 0; i <= 2 * half; ++i) {
@@ -180,9 +181,29 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       const int k = pn + nn - 2 * best + std::abs(pn - nn);
       const int whole = nd - mind - 1 + p.min_disparity;
       const int step = k != 0 ? (pn - nn) * 256 / k : 0;
-      out_disp[x] = static_cast<short>((whole * 256 + step + 15) >> 4);
+      const short disp16 = static_cast<short>((whole * 256 + step + 15) >> 4);
+      out_disp[x] = disp16;
+      out_value[x] = static_cast<float>(disp16) * 0.0625f;  // Exact: d16 / 16 in float.
       out_best[x] = best;
       StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
+    }
+  }
+}
+
+// Zeroes a CV_32FC1 map outside the searched region (rows [rows_y0, rows_y1), columns
+// [search_x0, search_x1)): the search writes every pixel inside it.
+void ZeroOutsideSearch(const BmGeometry& g, cv::Mat* m) {
+  const int x0 = std::clamp(g.search_x0, 0, m->cols);
+  const int x1 = std::clamp(g.search_x1, x0, m->cols);
+  const int y0 = std::clamp(g.rows_y0, 0, m->rows);
+  const int y1 = std::clamp(g.rows_y1, y0, m->rows);
+  for (int y = 0; y < m->rows; ++y) {
+    float* row = m->ptr<float>(y);
+    if (y < y0 || y >= y1 || x0 >= x1) {
+      std::fill(row, row + m->cols, 0.0f);
+    } else {
+      std::fill(row, row + x0, 0.0f);
+      std::fill(row + x1, row + m->cols, 0.0f);
     }
   }
 }
@@ -190,7 +211,8 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
 }  // namespace
 
 std::size_t SearchResult::Bytes() const {
-  return disparity16.total() * disparity16.elemSize() + best.total() * best.elemSize() +
+  return disparity16.total() * disparity16.elemSize() + value.total() * value.elemSize() +
+         best.total() * best.elemSize() +
          texture.total() * texture.elemSize() +
          rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize();
 }
@@ -205,6 +227,9 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
   out.best.create(left.size(), CV_32SC1);
   out.rejecting_ratio.create(left.size(), CV_8UC1);
   out.margin.create(left.size(), CV_32FC1);
+  out.value.create(left.size(), CV_32FC1);
+  ZeroOutsideSearch(g, &out.value);
+  ZeroOutsideSearch(g, &out.margin);
 
   // Texture: a box sum of |left - cap| with replicated edges, exact in 32-bit integers, then
   // saturated to 16 bits.
@@ -216,9 +241,15 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
 
   const int rows = g.rows_y1 - g.rows_y0;
   if (rows <= 0 || g.search_x1 <= g.search_x0) return out;
-  // Bands: each starts by summing blockSize rows, so use few, but enough for every thread.
+  // Bands: each starts by summing blockSize rows (the cost of blockSize / 2 row moves), so they
+  // are at least 10 * (blockSize - 1) rows high, as cv::StereoBM's stripes (at most about 10 %
+  // extra work), but one per thread where the image has the rows for it.
   const int threads = tbb::this_task_arena::max_concurrency();
-  const int bands = threads <= 1 ? 1 : std::clamp(rows / (2 * p.block_size + 8), 1, 4 * threads);
+  const int tall = (rows + 10 * (p.block_size - 1) - 1) / (10 * (p.block_size - 1));
+  const int bands =
+      threads <= 1 ? 1
+                   : std::clamp(std::max(tall, std::min(threads, rows / (2 * p.block_size + 8))),
+                                1, 4 * threads);
   const bool shorts =
       static_cast<long>(p.block_size) * p.block_size * 2 * p.prefilter_cap < (1L << 16);
   tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {

@@ -9,11 +9,15 @@
 namespace stereoloop::matchers::fast_bm {
 
 // Per pixel of the searched region (BmGeometry: rows [rows_y0, rows_y1), columns
-// [search_x0, search_x1)); full image size, unspecified elsewhere. SADs are over the
-// blockSize x blockSize window of the pre-filtered images, with OpenCV's column clamping at the
-// left and right edges.
+// [search_x0, search_x1)); full image size, unspecified elsewhere except where said. SADs are
+// over the blockSize x blockSize window of the pre-filtered images, with OpenCV's column
+// clamping at the left and right edges.
 struct SearchResult {
   cv::Mat disparity16;  // CV_16SC1: BM's sub-pixel disparity of the best match, 16 * px.
+  // CV_32FC1: the same in px (disparity16 / 16, exact), 0 outside the searched region. Stage 3
+  // hands this very buffer out as Disparity::value (read-only, shared by every decision on this
+  // search), so a decision-only change writes no value map.
+  cv::Mat value;
   cv::Mat best;         // CV_32SC1: the smallest SAD (first, i.e. largest disparity, on ties).
   // CV_16UC1: sum of |left pre-filtered - preFilterCap| over the window, saturated at 65535
   // (exact for every textureThreshold the spec allows, <= 10000).
@@ -23,7 +27,8 @@ struct SearchResult {
   // the pixel iff u < rejecting_ratio (u = 0 always keeps it, as the ratio is >= 1).
   cv::Mat rejecting_ratio;
   // CV_32FC1: second / best, where second is the smallest SAD outside best±1 (the SAD the
-  // uniqueness test compares); Disparity::uniqueness_margin's value.
+  // uniqueness test compares), 0 outside the searched region; shared as
+  // Disparity::uniqueness_margin like `value`.
   cv::Mat margin;
 
   std::size_t Bytes() const;

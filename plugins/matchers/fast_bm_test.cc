@@ -22,9 +22,11 @@ const StereoPair& Pair() {
   return pair;
 }
 
+// Same valid pixels with the same values (values at invalid pixels are unspecified).
 bool SameMap(const Disparity& a, const Disparity& b) {
-  return a.value.size() == b.value.size() && cv::countNonZero(a.valid != b.valid) == 0 &&
-         cv::countNonZero(a.value != b.value) == 0;
+  if (a.value.size() != b.value.size() || cv::countNonZero(a.valid != b.valid) != 0) return false;
+  const cv::Mat differ = (a.value != b.value) & a.valid;
+  return cv::countNonZero(differ) == 0;
 }
 
 Disparity Reference(const StereoPair& pair, const ParameterSet& params) {
@@ -168,13 +170,26 @@ TEST(FastBmTest, ExposesTheUniquenessMarginOfValidPixels) {
         ++valid;
         // Accepted with ratio 15: the runner-up exceeds best + floor(0.15 best) > best.
         EXPECT_GT(margin, 1.0f) << x << "," << y;
-      } else {
-        EXPECT_EQ(margin, 0.0f) << x << "," << y;
       }
     }
   }
   EXPECT_GT(valid, 1000);
   EXPECT_TRUE(Reference(Pair(), {}).uniqueness_margin.empty());
+}
+
+// Decisions on one search share its value and margin maps (Disparity is read-only), and a later
+// decision never changes an earlier result's mask.
+TEST(FastBmTest, DecisionsShareTheSearchMapsAndKeepTheirOwnMasks) {
+  FastBm m;
+  const Disparity strict = m.Compute(Pair(), {{"uniquenessRatio", 40}});
+  const cv::Mat strict_valid = strict.valid.clone();
+  const Disparity loose = m.Compute(Pair(), {{"uniquenessRatio", 0}});
+  EXPECT_EQ(strict.value.data, loose.value.data);
+  EXPECT_EQ(strict.uniqueness_margin.data, loose.uniqueness_margin.data);
+  EXPECT_NE(strict.valid.data, loose.valid.data);
+  EXPECT_EQ(cv::countNonZero(strict.valid != strict_valid), 0);
+  EXPECT_GT(cv::countNonZero(loose.valid), cv::countNonZero(strict.valid));
+  EXPECT_TRUE(SameMap(strict, Reference(Pair(), {{"uniquenessRatio", 40}})));
 }
 
 TEST(FastBmTest, ExportsAsOpenCvBm) {

@@ -133,7 +133,7 @@ class AdaptiveMatcher {
   std::vector<std::unique_ptr<Metric>> metrics_;
 
   StereoPair pair_;              // Headers onto the current frame (or the grey buffers).
-  cv::Mat grey_left_, grey_right_, invalid_;
+  cv::Mat grey_left_, grey_right_;
   std::vector<double> x_;        // The controller's current normalised point.
   ParameterSet current_;         // Parameters at x_.
   ParameterSet last_good_;       // Last parameters the matcher accepted.

@@ -5,6 +5,10 @@
 
 namespace stereoloop {
 
+// Read-only by contract: a matcher may hand out maps that share memory with its caches
+// (fast-bm's value and uniqueness_margin are the same buffers for every decision on one search),
+// and copying a Disparity copies cv::Mat headers, not pixels. clone() a map before editing it in
+// place.
 struct Disparity {
   cv::Mat value;  // CV_32FC1, disparity of the left view [px]; meaningful only where valid.
   cv::Mat valid;  // CV_8UC1, 255 where the matcher produced a disparity.
@@ -14,7 +18,7 @@ struct Disparity {
   cv::Rect roi;
   // Optional per-pixel confidence from matchers that keep their matching costs (fast-bm):
   // CV_32FC1, the best SAD outside best±1 divided by the best SAD (>= 1; +inf when the best SAD
-  // is 0 and the runner-up is not), at valid pixels; 0 at invalid ones. Empty when the matcher
+  // is 0 and the runner-up is not); meaningful only where valid. Empty when the matcher
   // does not expose its costs (opencv-bm, opencv-sgbm).
   cv::Mat uniqueness_margin;
 

@@ -30,7 +30,8 @@ class Matcher {
   // Computes the left view's disparity. `params` may be partial: missing names take their
   // defaults. Validates against Spec() (including image-size rules) and throws InvalidArgument
   // naming the violated rule; OpenCV failures are rethrown as ComputeError with the parameters.
-  // The result's roi is the whole image.
+  // The result's roi is the whole image. Its maps may share memory with the matcher's caches
+  // and with earlier results: read-only (see Disparity).
   // Not re-entrant: give each thread its own instance (Clone()).
   virtual Disparity Compute(const StereoPair& pair, const ParameterSet& params) = 0;
 
