@@ -140,14 +140,14 @@ void Register(const BenchScene& s, int threads) {
                                })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
-  benchmark::RegisterBenchmark(("FastBmHash" + suffix).c_str(),
-                               [&s](benchmark::State& st) {
-                                 const StereoPair& pair = Pair(s);
-                                 for (auto _ : st) {
-                                   benchmark::DoNotOptimize(
-                                       matchers::fast_bm::HashPair(pair.left, pair.right));
-                                 }
-                               })
+  benchmark::RegisterBenchmark(
+      ("FastBmHash" + suffix).c_str(),
+      [&s](benchmark::State& st) {
+        const StereoPair& pair = Pair(s);
+        for (auto _ : st) {
+          benchmark::DoNotOptimize(matchers::fast_bm::HashPair(pair.left, pair.right));
+        }
+      })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
   benchmark::RegisterBenchmark(("FastBmSweepU" + suffix).c_str(),

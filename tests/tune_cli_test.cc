@@ -42,12 +42,14 @@ std::vector<std::string> ParameterNames(const std::string& matcher) {
   return names;
 }
 
-// The run every test of the files below shares (a tune costs about a second).
+// The run every test of the files below shares (a tune costs about a second): the built-in
+// defaults (preset p8-voxels: es on uniquenessRatio, p8-entropy with a voxel-count constraint),
+// which tune uses for matchers without a recommended preset.
 class TuneBmRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     out_ = new fs::path(MakeTempDir("tune-bm"));
-    result_ = new CommandResult(Tune(std::string(kBm) + " --budget 12", *out_));
+    result_ = new CommandResult(Tune(std::string(kBm) + " --preset p8-voxels --budget 12", *out_));
   }
   static void TearDownTestSuite() {
     delete out_;
@@ -81,10 +83,10 @@ TEST_F(TuneBmRun, ResultHasEveryKeyAndEveryParameter) {
                           "scene", "matcher", "seed", "iterations", "calls"}) {
     EXPECT_TRUE(r.contains(key)) << key;
   }
-  EXPECT_EQ(r["controller"], "es");  // The documented default.
+  EXPECT_EQ(r["controller"], "es");  // The built-in default.
   EXPECT_EQ(r["matcher"], "opencv-bm");
   EXPECT_EQ(r["actuators"].size(), 1u);
-  EXPECT_EQ(r["actuators"][0]["name"], "uniquenessRatio");  // The documented default.
+  EXPECT_EQ(r["actuators"][0]["name"], "uniquenessRatio");  // The built-in default.
   const std::set<std::string> terminations = {"CONVERGENCE", "NO_CONVERGENCE", "USER_SUCCESS"};
   EXPECT_TRUE(terminations.count(r["termination"].get<std::string>())) << r["termination"];
 
@@ -280,6 +282,57 @@ TEST(TuneCliTest, ExplicitObjectiveAndPreset) {
   EXPECT_EQ(j["controller_options"]["gain"], "0.3");
 }
 
+// With no --preset, --objective, --controller or --actuator, tune uses the matcher's
+// recommended preset (the objective study's): for both block matchers, with its fixed
+// speckleRange under the user's --set; any loop flag, or a matcher without a recommendation,
+// gives the built-in defaults.
+TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
+  for (const char* matcher : {"opencv-bm", "fast-bm"}) {
+    const fs::path out = MakeTempDir("tune-recommended");
+    const CommandResult r = Tune(
+        std::string("--matcher ") + matcher + " --set numDisparities=32 --budget 8 --no-plot", out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("preset:     bm-recommended (recommended for"));
+    const auto j = ReadJson(out / "result.json");
+    EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX") << matcher;
+    EXPECT_EQ(j["objective"], "density+2*lr-consistency+2*outlier-fraction");
+    EXPECT_EQ(j["objective_source"], "preset bm-recommended");
+    std::vector<std::string> names;
+    for (const auto& a : j["actuators"]) names.push_back(a["name"].get<std::string>());
+    EXPECT_EQ(names, (std::vector<std::string>{"uniquenessRatio", "blockSize", "textureThreshold",
+                                               "speckleWindowSize"}));
+    EXPECT_EQ(j["actuators"][0]["hi"], 50);
+    EXPECT_EQ(j["best"]["speckleRange"], 4);  // The preset's fixed value.
+    EXPECT_TRUE(j["metrics"]["lr-consistency"].is_number());
+    EXPECT_LE(j["evaluations"].get<int>(), 8);
+  }
+
+  // The user's --set wins over the preset's fixed value.
+  fs::path out = MakeTempDir("tune-recommended-set");
+  CommandResult r = Tune(std::string(kBm) + " --set speckleRange=8 --budget 4 --no-plot", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ReadJson(out / "result.json")["best"]["speckleRange"], 8);
+
+  // One loop flag: the built-in defaults fill in the rest (p8 entropy, uniquenessRatio).
+  out = MakeTempDir("tune-recommended-off");
+  r = Tune(std::string(kBm) + " --controller nlopt:LN_BOBYQA --budget 4 --no-plot", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, ::testing::Not(HasSubstr("preset:")));
+  auto j = ReadJson(out / "result.json");
+  EXPECT_EQ(j["objective"], "p8-entropy");
+  EXPECT_EQ(j["objective_source"], "default");
+  EXPECT_EQ(j["actuators"].size(), 1u);
+  EXPECT_EQ(j["best"]["speckleRange"], 0);  // OpenCV's default: no preset applied.
+
+  // No study behind SGBM: the built-in defaults.
+  out = MakeTempDir("tune-recommended-sgbm");
+  r = Tune(std::string(kSgbm) + " --budget 4 --no-plot", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  j = ReadJson(out / "result.json");
+  EXPECT_EQ(j["controller"], "es");
+  EXPECT_EQ(j["objective"], "p8-entropy");
+}
+
 TEST(TuneCliTest, PluginsListsControllersWithOptions) {
   const CommandResult text = RunCli("plugins");
   ASSERT_EQ(text.exit_code, 0) << text.output;
@@ -348,9 +401,8 @@ TEST(TuneCliTest, IllegalStartPointIsRefused) {
   // P1 fixed above the fixed P2 breaks SGBM's P2 > P1 rule at every point of a uniqueness
   // search: refused before anything runs, not a run in which every point is degenerate.
   const fs::path out = MakeTempDir("tune-sgbm-rule") / "out";
-  const CommandResult r = Tune(std::string(kSgbm) +
-                                   " --set P1=900 --actuator uniquenessRatio=0:30 --no-plot",
-                               out);
+  const CommandResult r =
+      Tune(std::string(kSgbm) + " --set P1=900 --actuator uniquenessRatio=0:30 --no-plot", out);
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_THAT(r.output, HasSubstr("start point of the search is not a legal parameter set"));
   EXPECT_THAT(r.output, HasSubstr("P2"));

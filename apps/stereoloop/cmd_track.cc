@@ -132,6 +132,8 @@ int RunTrack(int argc, char** argv) {
   ParseArguments(app, argc, argv);
   std::string error;
   RequireValid(options.IsValid(&error), error);
+  if (!options.loop.preset.empty())
+    options.matcher.preset_set = FindPreset(options.loop.preset).set;
 
   LoopRequest request = PrepareLoop(options.loop, LoopOptions::Mode::kTrack);
 

@@ -11,8 +11,8 @@
 #include "loop_options.h"
 #include "match_output.h"
 #include "matcher_options.h"
-#include "parameter_config.h"
 #include "metric_selection.h"
+#include "parameter_config.h"
 #include "plot.h"
 #include "progress.h"
 #include "ros2_yaml.h"
@@ -141,11 +141,13 @@ int RunTune(int argc, char** argv) {
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw convergence.png");
   ParseArguments(app, argc, argv);
+  std::string matcher_name = options.matcher.matcher;
   if (!options.matcher.config.empty()) {
     // A stereoloop config (e.g. an earlier run's best_config.yaml) fills in the flags not given:
-    // flags > config file > --preset > built-in defaults.
+    // flags > config file > --preset (or the matcher's recommended one) > built-in defaults.
     const ParameterConfig config =
         ReadParameterConfig(options.matcher.config, options.matcher.matcher);
+    if (matcher_name.empty()) matcher_name = config.matcher;
     if (config.run) {
       ApplyRunConfigToScene(*config.run, app, &options.scene);
       RunConfig run = *config.run;
@@ -155,6 +157,10 @@ int RunTune(int argc, char** argv) {
   }
   std::string error;
   RequireValid(options.IsValid(&error), error);
+  // No loop chosen at all: the objective study's recommendation for this matcher, if any.
+  const Preset* recommended = UseRecommendedPreset(matcher_name, &options.loop);
+  if (!options.loop.preset.empty())
+    options.matcher.preset_set = FindPreset(options.loop.preset).set;
 
   // Names first (controller, options, metrics), then the scene and what depends on it; all of it
   // before the output folder is made or a matcher runs.
@@ -180,8 +186,13 @@ int RunTune(int argc, char** argv) {
   std::cout << "scene:      " << pair.name << " (" << pair.size().width << "x" << pair.size().height
             << (pair.ground_truth ? ", ground truth" : "") << (pair.camera ? ", camera" : "")
             << ")\n"
-            << "horopter:   " << scene.DescribeHoropter() << "\n"
-            << "matcher:    " << configured.name << " " << FormatParameters(spec, fixed) << "\n"
+            << "horopter:   " << scene.DescribeHoropter() << "\n";
+  if (recommended != nullptr) {
+    std::cout << "preset:     " << recommended->name << " (recommended for " << configured.name
+              << " by the objective study; --preset, --objective, --controller or --actuator "
+                 "choose otherwise)\n";
+  }
+  std::cout << "matcher:    " << configured.name << " " << FormatParameters(spec, fixed) << "\n"
             << "actuators:  " << BoxText(spec, loop.actuators) << "\n"
             << "objective:  " << DescribeObjective(loop.objective) << " (" << loop.objective_source
             << ")\n"

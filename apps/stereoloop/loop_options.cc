@@ -109,6 +109,16 @@ bool LoopOptions::IsValid(std::string* error) const {
   return false;
 }
 
+const Preset* UseRecommendedPreset(const std::string& matcher, LoopOptions* options) {
+  if (!options->preset.empty() || !options->objective.empty() || !options->controller.empty() ||
+      !options->actuators.empty()) {
+    return nullptr;
+  }
+  const Preset* preset = RecommendedPreset(matcher);
+  if (preset != nullptr) options->preset = preset->name;
+  return preset;
+}
+
 LoopRequest PrepareLoop(const LoopOptions& options, LoopOptions::Mode mode) {
   const Preset* preset = options.preset.empty() ? nullptr : &FindPreset(options.preset);
   LoopRequest request;

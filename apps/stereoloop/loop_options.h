@@ -17,6 +17,7 @@
 
 #include "json_output.h"
 #include "matcher_options.h"
+#include "presets.h"
 #include "scene_options.h"
 #include "stereoloop/config.h"
 #include "stereoloop/controller.h"
@@ -92,6 +93,11 @@ struct LoopRequest {
   std::string objective_source;          // "--objective" or "preset NAME"; empty for the default.
   std::optional<double> penalty_weight;  // From a config; absent = the objective's default.
 };
+
+// tune's recommendation: when none of --preset, --objective, --controller and --actuator is
+// given (by flags or a --config), sets options->preset to the recommended preset for `matcher`
+// (presets.h) and returns it; else, or when there is none for the matcher, returns null.
+const Preset* UseRecommendedPreset(const std::string& matcher, LoopOptions* options);
 
 // Applies the preset and defaults, creates the controller (NotFound listing the known ones) and
 // sets its options (InvalidArgument for an unknown key or bad value), parses the objective

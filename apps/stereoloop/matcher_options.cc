@@ -56,6 +56,10 @@ ConfiguredMatcher ConfigureMatcher(const MatcherOptions& options) {
   out.matcher = MatcherRegistry::Instance().Create(out.name);
   const ParameterSpec& spec = out.matcher->Spec();
   out.parameters = spec.Defaults();
+  for (const auto& assignment : options.preset_set) {
+    const auto [name, value] = ParseAssignment(spec, assignment);
+    out.parameters[name] = value;
+  }
   if (config) ApplyParameterConfig(*config, out.name, spec, &out.parameters);
   for (const auto& assignment : options.set) {
     const auto [name, value] = ParseAssignment(spec, assignment);

@@ -22,6 +22,8 @@ struct MatcherOptions {
   std::string config;
   // --set NAME=VALUE, repeatable, applied after --config in order (a later one wins).
   std::vector<std::string> set;
+  // A --preset's NAME=VALUE values (Preset::set), applied over the defaults, before --config.
+  std::vector<std::string> preset_set;
 
   void AddFlags(CLI::App* app);
   // Checks that a matcher can be named and that every --set has the form NAME=VALUE.
@@ -31,7 +33,7 @@ struct MatcherOptions {
 struct ConfiguredMatcher {
   std::string name;
   std::unique_ptr<Matcher> matcher;
-  ParameterSet parameters;  // Complete: defaults, then --config, then --set.
+  ParameterSet parameters;  // Complete: defaults, then the preset's, --config, then --set.
 };
 
 // Creates the matcher and resolves its parameters (NotFound for an unknown matcher or parameter

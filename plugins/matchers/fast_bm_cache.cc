@@ -54,7 +54,7 @@ void OnceCache<Value>::EraseLocked(typename std::map<Key, Entry>::iterator it) {
 
 template <typename Value>
 typename OnceCache<Value>::Ptr OnceCache<Value>::Get(const Key& key, const Compute& compute,
-                                                       bool* computed) {
+                                                     bool* computed) {
   std::shared_ptr<Slot> slot;
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -4,13 +4,14 @@
 // computes stages 1 and 2 once, whichever thread gets there first; the others join that work.
 #pragma once
 
+#include <tbb/collaborative_call_once.h>
+
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <opencv2/core.hpp>
-#include <tbb/collaborative_call_once.h>
 #include <vector>
 
 #include "matchers/fast_bm_params.h"

@@ -43,7 +43,8 @@ TEST(OnceCacheTest, ComputesOnceAndEvictsTheLeastRecentlyUsed) {
 
 TEST(OnceCacheTest, HandsAnUnheldEvictedValueToTheNextComputationAsSpare) {
   Cache cache(1);
-  cache.Get({1}, [](const PrefilteredPair*) { return Value(1); }, nullptr);
+  cache.Get(
+      {1}, [](const PrefilteredPair*) { return Value(1); }, nullptr);
   int seen = -1;  // The spare's value, read inside the computation (-1: no spare).
   const auto spy = [&seen](int v) {
     return [&seen, v](const PrefilteredPair* spare) {
@@ -62,13 +63,16 @@ TEST(OnceCacheTest, HandsAnUnheldEvictedValueToTheNextComputationAsSpare) {
 
 TEST(OnceCacheTest, AFailedComputationLeavesNoEntryAndRethrows) {
   Cache cache(2);
-  EXPECT_THROW(cache.Get({1}, [](const PrefilteredPair*) -> PrefilteredPair {
-    throw std::runtime_error("no");
-  }, nullptr),
-               std::runtime_error);
+  EXPECT_THROW(
+      cache.Get(
+          {1}, [](const PrefilteredPair*) -> PrefilteredPair { throw std::runtime_error("no"); },
+          nullptr),
+      std::runtime_error);
   EXPECT_EQ(cache.size(), 0u);
   bool computed = false;
-  EXPECT_EQ(cache.Get({1}, [](const PrefilteredPair*) { return Value(4); }, &computed)
+  EXPECT_EQ(cache
+                .Get(
+                    {1}, [](const PrefilteredPair*) { return Value(4); }, &computed)
                 ->left.at<uchar>(0, 0),
             4);
   EXPECT_TRUE(computed);
@@ -79,13 +83,16 @@ TEST(OnceCacheTest, ConcurrentCallersShareOneComputation) {
   std::atomic<int> runs{0};
   std::atomic<int> sum{0};
   tbb::parallel_for(0, 64, [&](int) {
-    const auto v = cache.Get({7}, [&runs](const PrefilteredPair*) {
-      ++runs;
-      // Parallel work inside the computation, which the joined callers help with.
-      std::atomic<int> inner{0};
-      tbb::parallel_for(0, 1000, [&inner](int) { ++inner; });
-      return Value(inner.load() == 1000 ? 5 : 0);
-    }, nullptr);
+    const auto v = cache.Get(
+        {7},
+        [&runs](const PrefilteredPair*) {
+          ++runs;
+          // Parallel work inside the computation, which the joined callers help with.
+          std::atomic<int> inner{0};
+          tbb::parallel_for(0, 1000, [&inner](int) { ++inner; });
+          return Value(inner.load() == 1000 ? 5 : 0);
+        },
+        nullptr);
     sum += v->left.at<uchar>(0, 0);
   });
   EXPECT_EQ(runs.load(), 1);

@@ -60,8 +60,7 @@ inline void BestAndSecond16(uint16_t* sad, const uint16_t* add, const uint16_t* 
       cv::v_reduce_min(cv::v_select(v1 == cv::v_setall_u16(m), i1, cv::v_setall_u16(0xffff))));
   // i1 within mind±1: (i1 - (mind - 1)) mod 2^16 <= 2.
   const cv::v_uint16x8 excluded =
-      cv::v_sub_wrap(i1, cv::v_setall_u16(static_cast<uint16_t>(mind - 1))) <
-      cv::v_setall_u16(3);
+      cv::v_sub_wrap(i1, cv::v_setall_u16(static_cast<uint16_t>(mind - 1))) < cv::v_setall_u16(3);
   *best = m;
   *best_index = mind;
   *second = cv::v_reduce_min(cv::v_select(excluded, v2, v1));
@@ -212,8 +211,7 @@ void ZeroOutsideSearch(const BmGeometry& g, cv::Mat* m) {
 
 std::size_t SearchResult::Bytes() const {
   return disparity16.total() * disparity16.elemSize() + value.total() * value.elemSize() +
-         best.total() * best.elemSize() +
-         texture.total() * texture.elemSize() +
+         best.total() * best.elemSize() + texture.total() * texture.elemSize() +
          rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize();
 }
 
@@ -248,8 +246,8 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
   const int tall = (rows + 10 * (p.block_size - 1) - 1) / (10 * (p.block_size - 1));
   const int bands =
       threads <= 1 ? 1
-                   : std::clamp(std::max(tall, std::min(threads, rows / (2 * p.block_size + 8))),
-                                1, 4 * threads);
+                   : std::clamp(std::max(tall, std::min(threads, rows / (2 * p.block_size + 8))), 1,
+                                4 * threads);
   const bool shorts =
       static_cast<long>(p.block_size) * p.block_size * 2 * p.prefilter_cap < (1L << 16);
   tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
