@@ -115,6 +115,10 @@ TEST(CompareCliTest, BadExperimentFilesAreRejectedBeforeAnyJobWithFileKeyAndReas
        "controllers[1].nam: unknown key"},
       {"non-GT oracle metric", "metric: gt-bad-2", "metric: density", "oracle.metric"},
       {"seeds and repeats", "seeds: [1]", "seeds: [1]\nrepeats: 2", "repeats"},
+      {"scene set: unknown parameter", "name: noisy}", "name: noisy, set: {numDisparity: 32}}",
+       "scenes[1].set: with matcher 'opencv-bm'"},
+      {"scene set: bad value", "name: noisy}", "name: noisy, set: {numDisparities: 20}}",
+       "scenes[1].set: with matcher 'opencv-bm': numDisparities = 20"},
   };
   for (const auto& c : cases) {
     std::string text = kTinyExperiment;
@@ -150,6 +154,41 @@ TEST(CompareCliTest, ShippedExampleIsValid) {
   // 3 scenes x (1 baseline + 2 oracles + 2 actuator sets x 2 objectives x 3 controllers).
   EXPECT_THAT(r.output, HasSubstr("valid; 45 jobs (3 baselines, 6 oracles, 36 tuning)"));
   EXPECT_FALSE(fs::exists(out));
+}
+
+// A scene's `set` (its disparity range, say) applies over the matcher's in every job on it.
+TEST(CompareCliTest, SceneSetAppliesToEveryJobOnThatSceneOnly) {
+  const fs::path dir = MakeTempDir("compare-scene-set");
+  const fs::path file = WriteFile(dir, "set.yaml", R"(name: scene-set
+scenes:
+  - synthetic:width=128,height=96,seed=1
+  - {scene: "synthetic:width=128,height=96,seed=2", name: wide, set: {numDisparities: 32}}
+matchers:
+  - {name: fast-bm, set: {numDisparities: 16, blockSize: 9}}
+actuators:
+  - [uniquenessRatio=0:30]
+objectives:
+  - density
+controllers:
+  - es
+budget: 3
+oracle: {enabled: false}
+baselines: {ros: false}
+)");
+  const CommandResult r = Compare(Quote(file) + " --out " + Quote(dir / "out") + " --no-plot");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int seen = 0;
+  for (const auto& l : ReadLines(dir / "out" / "results.jsonl")) {
+    ASSERT_EQ(l.at("status"), "ok") << l.dump();
+    const bool wide = l.at("inputs").at("scene").at("label") == "wide";
+    const auto& parameters = l.at("kind") == "baseline"
+                                 ? l.at("baselines").at("opencv-default").at("parameters")
+                                 : l.at("best").at("parameters");
+    EXPECT_EQ(parameters.at("numDisparities"), wide ? 32 : 16) << l.dump();
+    EXPECT_EQ(parameters.at("blockSize"), 9);
+    ++seen;
+  }
+  EXPECT_EQ(seen, 4);  // Per scene: one baseline, one loop.
 }
 
 TEST(CompareCliTest, TinyExperimentWritesRecordsResultsAndSummaries) {

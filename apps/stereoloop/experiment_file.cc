@@ -193,7 +193,7 @@ void ParseScenes(const Reader& r, const YAML::Node& node, Experiment* e) {
     std::string text, label;
     if (items[i].IsMap()) {
       r.CheckKeys(items[i], key,
-                  {"scene", "name", "horopter_px", "horopter_m", "frame", "gt_scale"});
+                  {"scene", "name", "horopter_px", "horopter_m", "frame", "gt_scale", "set"});
       if (!items[i]["scene"]) r.Fail(key, "missing 'scene' (a folder, glob or source spec)");
       text = r.String(items[i]["scene"], key + ".scene");
       if (items[i]["name"]) label = r.String(items[i]["name"], key + ".name");
@@ -204,6 +204,7 @@ void ParseScenes(const Reader& r, const YAML::Node& node, Experiment* e) {
         base.horopter_m = r.String(items[i]["horopter_m"], key + ".horopter_m");
       }
       if (items[i]["frame"]) base.frame = r.String(items[i]["frame"], key + ".frame");
+      if (items[i]["set"]) base.set = r.Assignments(items[i]["set"], key + ".set");
       if (items[i]["gt_scale"]) {
         const double s = r.Real(items[i]["gt_scale"], key + ".gt_scale", 0.0);
         if (!(s > 0.0)) r.Fail(key + ".gt_scale", "must be > 0");
@@ -276,6 +277,23 @@ void ParseMatchers(const Reader& r, const YAML::Node& node, Experiment* e) {
       r.Fail(m.key, error.what());
     }
     e->matchers.push_back(m);
+  }
+  // Every scene's `set` must suit every matcher (names and domains).
+  for (const auto& scene : e->scenes) {
+    if (scene.set.empty()) continue;
+    for (const auto& m : e->matchers) {
+      MatcherOptions options;
+      options.matcher = m.name;
+      options.config = m.config;
+      options.set = m.set;
+      options.set.insert(options.set.end(), scene.set.begin(), scene.set.end());
+      try {
+        const ConfiguredMatcher configured = ConfigureMatcher(options);
+        CheckDomains(configured.matcher->Spec(), configured.parameters);
+      } catch (const Error& error) {
+        r.Fail(scene.key + ".set", std::string("with matcher '") + m.label + "': " + error.what());
+      }
+    }
   }
 }
 

@@ -21,6 +21,9 @@ struct ExperimentScene {
   std::string spec;  // What LoadScene takes: "synthetic:seed=3" or an absolute folder.
   std::string horopter_px, horopter_m, frame;  // As the scene flags of `tune` take them.
   std::optional<double> gt_scale;
+  // Fixed parameters for this scene, "NAME=VALUE" (e.g. its numDisparities), applied over every
+  // matcher's `set`.
+  std::vector<std::string> set;
 };
 
 struct ExperimentMatcher {

@@ -9,9 +9,13 @@ namespace stereoloop::cli {
 
 namespace {
 
-Json MatcherInputs(const ExperimentMatcher& m) {
+// The matcher as a job runs it on `scene`: the scene's `set` after the matcher's (a later
+// assignment wins), so a scene's disparity range applies to every matcher.
+Json MatcherInputs(const ExperimentMatcher& m, const ExperimentScene& scene) {
   Json config = m.config.empty() ? Json(nullptr) : Json(m.config);
-  return {{"label", m.label}, {"name", m.name}, {"set", m.set}, {"config", config}};
+  std::vector<std::string> set = m.set;
+  set.insert(set.end(), scene.set.begin(), scene.set.end());
+  return {{"label", m.label}, {"name", m.name}, {"set", set}, {"config", config}};
 }
 
 Json SceneInputs(const ExperimentScene& s) {
@@ -47,7 +51,7 @@ std::vector<JobSpec> ExpandJobs(const Experiment& e, const std::vector<bool>& ha
     const Json scene = SceneInputs(e.scenes[si]);
     for (const auto& m : e.matchers) {
       jobs.push_back(MakeJob("baseline", {{"scene", scene},
-                                          {"matcher", MatcherInputs(m)},
+                                          {"matcher", MatcherInputs(m, e.scenes[si])},
                                           {"ros", e.ros_baseline},
                                           {"keep_fixed", e.keep_fixed}}));
     }
@@ -56,7 +60,7 @@ std::vector<JobSpec> ExpandJobs(const Experiment& e, const std::vector<bool>& ha
         for (const auto& a : e.actuator_sets) {
           jobs.push_back(
               MakeJob("oracle", {{"scene", scene},
-                                 {"matcher", MatcherInputs(m)},
+                                 {"matcher", MatcherInputs(m, e.scenes[si])},
                                  {"actuators", {{"label", a.label}, {"list", a.actuators}}},
                                  {"metric", e.oracle_metric},
                                  {"max_points", e.oracle_points},
@@ -72,7 +76,7 @@ std::vector<JobSpec> ExpandJobs(const Experiment& e, const std::vector<bool>& ha
               jobs.push_back(MakeJob(
                   "loop",
                   {{"scene", scene},
-                   {"matcher", MatcherInputs(m)},
+                   {"matcher", MatcherInputs(m, e.scenes[si])},
                    {"actuators", {{"label", a.label}, {"list", a.actuators}}},
                    {"objective",
                     {{"label", o.label},
