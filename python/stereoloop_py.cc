@@ -15,12 +15,12 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
-
+#include "stereoloop/sequence.h"
 #include "stereoloop/stereoloop.h"
 
 namespace py = pybind11;
@@ -30,21 +30,22 @@ namespace stereoloop::python {
 
 namespace {
 
-
 // ---- numpy <-> cv::Mat ------------------------------------------------------------------------
 
 // A header onto the array's memory when its rows are contiguous (no copy), else a copy.
 cv::Mat MatFromArray(const py::array& input, const char* what) {
-  if (!py::isinstance<py::array_t<std::uint8_t>>(input) ||
-      input.dtype().kind() != 'u' || input.itemsize() != 1) {
+  if (!py::isinstance<py::array_t<std::uint8_t>>(input) || input.dtype().kind() != 'u' ||
+      input.itemsize() != 1) {
     throw InvalidArgument(std::string(what) + ": expected a uint8 numpy array, got dtype " +
                           std::string(py::str(input.dtype())));
   }
   py::array a = input;
   const int channels = a.ndim() == 2 ? 1 : a.ndim() == 3 ? static_cast<int>(a.shape(2)) : 0;
   if (channels != 1 && channels != 3 && channels != 4) {
-    throw InvalidArgument(std::string(what) + ": expected HxW grey or HxWx3 (BGR) / HxWx4 "
-                          "(BGRA) colour, got " + std::to_string(a.ndim()) + " dimensions");
+    throw InvalidArgument(std::string(what) +
+                          ": expected HxW grey or HxWx3 (BGR) / HxWx4 "
+                          "(BGRA) colour, got " +
+                          std::to_string(a.ndim()) + " dimensions");
   }
   const bool rows_contiguous = a.strides(a.ndim() - 1) == 1 &&
                                (a.ndim() == 2 || a.strides(1) == channels) &&
@@ -57,9 +58,8 @@ cv::Mat MatFromArray(const py::array& input, const char* what) {
         .clone();
   }
   // A header onto the caller's array, which outlives the call.
-  return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
-                 CV_8UC(channels), const_cast<void*>(a.data()),
-                 static_cast<std::size_t>(a.strides(0)));
+  return cv::Mat(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_8UC(channels),
+                 const_cast<void*>(a.data()), static_cast<std::size_t>(a.strides(0)));
 }
 
 cv::Mat Grey(const cv::Mat& image) {
@@ -139,9 +139,10 @@ void AddMetric(const std::string& name, const MetricValue& v, py::dict* values,
   } else {
     (*values)[py::str(name)] = py::none();
     if (undefined) {
-      (*undefined)[py::str(name)] =
-          v.defined() ? std::string(std::isnan(v.value) ? "nan" : v.value > 0 ? "+inf" : "-inf")
-                      : v.undefined_reason;
+      (*undefined)[py::str(name)] = v.defined() ? std::string(std::isnan(v.value) ? "nan"
+                                                              : v.value > 0       ? "+inf"
+                                                                                  : "-inf")
+                                                : v.undefined_reason;
     }
   }
 }
@@ -225,8 +226,8 @@ py::dict Evaluate(const py::array& disparity, const py::object& scene,
   Disparity d = DisparityFromArray(disparity);
   if (d.size() != pair.size()) {
     throw InvalidArgument("disparity is " + std::to_string(d.size().width) + "x" +
-                          std::to_string(d.size().height) + " but scene '" + pair.name +
-                          "' is " + std::to_string(pair.size().width) + "x" +
+                          std::to_string(d.size().height) + " but scene '" + pair.name + "' is " +
+                          std::to_string(pair.size().width) + "x" +
                           std::to_string(pair.size().height));
   }
   const Observation observation(pair, std::move(d), HoropterFrom(horopter, pair));
@@ -309,13 +310,13 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
       all_constraints.insert(all_constraints.begin(), c->ToString());
       note = "default GT-free objective: p8-entropy subject to " + c->ToString();
     } else {
-      note = "default GT-free objective: p8-entropy; no voxel-count constraint (the start point "
-             "has no voxel in the horopter)";
+      note =
+          "default GT-free objective: p8-entropy; no voxel-count constraint (the start point "
+          "has no voxel in the horopter)";
     }
   }
-  const Objective objective =
-      Objective::Parse(objective_text.empty() ? kDefaultObjectiveMetric : objective_text,
-                       all_constraints);
+  const Objective objective = Objective::Parse(
+      objective_text.empty() ? kDefaultObjectiveMetric : objective_text, all_constraints);
   MatcherPlant plant(pair, matcher->Clone(), start, acts, objective, plant_options);
   plant.CheckStartPoint();
   if (!controller->IsValid(plant, &why)) {
@@ -329,9 +330,8 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
     summary = controller->Minimize(plant, minimize);
   }
   if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
-    throw Error("controller '" + controller_name + "' ended with " +
-                ToString(summary.termination) + ": " +
-                (summary.message.empty() ? "no usable point" : summary.message));
+    throw Error("controller '" + controller_name + "' ended with " + ToString(summary.termination) +
+                ": " + (summary.message.empty() ? "no usable point" : summary.message));
   }
   const ParameterSet best = plant.ToParameters(summary.best_x);
   std::map<std::string, MetricValue> best_metrics = summary.best_metrics;
@@ -366,12 +366,11 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
       "controller"_a = controller_name, "termination"_a = ToString(summary.termination),
       "message"_a = summary.message, "best"_a = ParametersDict(spec, best),
       "best_actuators"_a = best_actuators, "cost"_a = summary.best_cost, "metrics"_a = metrics,
-      "undefined"_a = undefined, "evaluations"_a = summary.evaluations,
-      "calls"_a = summary.calls, "wall_seconds"_a = summary.wall_seconds,
-      "iterations"_a = summary.iterations.size(), "controller_options"_a = options,
-      "actuators"_a = actuator_list, "objective"_a = objective.ToString(),
-      "constraints"_a = constraint_list, "penalty_weight"_a = objective.penalty_weight(),
-      "objective_source"_a = source);
+      "undefined"_a = undefined, "evaluations"_a = summary.evaluations, "calls"_a = summary.calls,
+      "wall_seconds"_a = summary.wall_seconds, "iterations"_a = summary.iterations.size(),
+      "controller_options"_a = options, "actuators"_a = actuator_list,
+      "objective"_a = objective.ToString(), "constraints"_a = constraint_list,
+      "penalty_weight"_a = objective.penalty_weight(), "objective_source"_a = source);
   if (!note.empty()) result["objective_note"] = note;
   if (start_voxels) result["start_voxel_count"] = *start_voxels;
   result["recorded_metrics"] = plant.metric_names();
@@ -478,8 +477,8 @@ PYBIND11_MODULE(stereoloop, m) {
 
   py::class_<PyScene>(m, "Scene", "A rectified stereo pair with optional camera and ground truth.")
       .def_property_readonly("name", [](const PyScene& s) { return s.pair.name; })
-      .def_property_readonly("left", [](const PyScene& s) { return ByteArray(s.pair.left); },
-                             "uint8 HxW (a copy).")
+      .def_property_readonly(
+          "left", [](const PyScene& s) { return ByteArray(s.pair.left); }, "uint8 HxW (a copy).")
       .def_property_readonly("right", [](const PyScene& s) { return ByteArray(s.pair.right); })
       .def_property_readonly(
           "ground_truth",
@@ -500,13 +499,21 @@ PYBIND11_MODULE(stereoloop, m) {
       .def_property_readonly("max_disparity_hint",
                              [](const PyScene& s) { return s.pair.max_disparity_hint; })
       .def_property_readonly("notes", [](const PyScene& s) { return s.pair.notes; })
-      .def_property_readonly("shape",
-                             [](const PyScene& s) {
-                               return py::make_tuple(s.pair.left.rows, s.pair.left.cols);
-                             })
+      .def_property_readonly(
+          "shape",
+          [](const PyScene& s) { return py::make_tuple(s.pair.left.rows, s.pair.left.cols); })
+      .def(
+          "frame",
+          [](const PyScene& s, const std::string& schedule, int t) {
+            return PyScene{ApplySchedule(s.pair, PhotometricSchedule::Parse(schedule), t)};
+          },
+          "schedule"_a, "t"_a,
+          "Frame t of this scene under a photometric schedule, exactly as 'stereoloop track "
+          "--schedule' makes it, e.g. 'frames=40,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,"
+          "gamma=1,noise=2,seed=3'; ground truth and camera stay.")
       .def("__repr__", [](const PyScene& s) {
-        return "<stereoloop.Scene '" + s.pair.name + "' " + std::to_string(s.pair.left.cols) +
-               "x" + std::to_string(s.pair.left.rows) + ">";
+        return "<stereoloop.Scene '" + s.pair.name + "' " + std::to_string(s.pair.left.cols) + "x" +
+               std::to_string(s.pair.left.rows) + ">";
       });
 
   m.def("load_scene", &LoadPyScene, "spec"_a,
@@ -521,10 +528,10 @@ PYBIND11_MODULE(stereoloop, m) {
         "{name: value or None}. metrics=None: every applicable one. horopter=(dmin, dmax) px; "
         "default: the scene's.");
   m.def("tune", &Tune, "scene"_a, "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
-        "actuators"_a = py::none(), "objective"_a = "", "constraints"_a = std::vector<std::string>{},
-        "controller"_a = "es", "options"_a = std::map<std::string, std::string>{},
-        "budget"_a = 200, "seed"_a = 1, "time_limit"_a = 0.0, "threads"_a = 0,
-        "horopter"_a = py::none(),
+        "actuators"_a = py::none(), "objective"_a = "",
+        "constraints"_a = std::vector<std::string>{}, "controller"_a = "es",
+        "options"_a = std::map<std::string, std::string>{}, "budget"_a = 200, "seed"_a = 1,
+        "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(),
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune'. actuators: "
         "{name: (lo, hi) or None} or ['name=lo:hi']; default uniquenessRatio. Returns the "
         "content of result.json as a dict, plus 'trace' (one entry per plant call).");
@@ -537,11 +544,11 @@ PYBIND11_MODULE(stereoloop, m) {
                        const std::string& objective, const std::vector<std::string>& constraints,
                        const std::string& controller,
                        const std::map<std::string, std::string>& options,
-                       const py::object& horopter, const std::string& mode,
-                       double frame_budget_ms, const std::vector<std::string>& metrics) {
-             return std::make_unique<AdaptiveMatcher>(AdaptiveConfigFrom(
-                 config, matcher, parameters, actuators, objective, constraints, controller,
-                 options, horopter, mode, frame_budget_ms, metrics));
+                       const py::object& horopter, const std::string& mode, double frame_budget_ms,
+                       const std::vector<std::string>& metrics) {
+             return std::make_unique<AdaptiveMatcher>(
+                 AdaptiveConfigFrom(config, matcher, parameters, actuators, objective, constraints,
+                                    controller, options, horopter, mode, frame_budget_ms, metrics));
            }),
            "config"_a = py::none(), "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
            "actuators"_a = py::none(), "objective"_a = "",
@@ -574,10 +581,8 @@ PYBIND11_MODULE(stereoloop, m) {
                              })
       .def_property_readonly("mode",
                              [](const AdaptiveMatcher& self) { return ToString(self.mode()); })
-      .def_property_readonly("objective",
-                             [](const AdaptiveMatcher& self) {
-                               return self.objective().ToString();
-                             })
+      .def_property_readonly(
+          "objective", [](const AdaptiveMatcher& self) { return self.objective().ToString(); })
       .def("stats", [](const AdaptiveMatcher& self) {
         const AdaptiveStats s = self.Stats();
         return py::dict("frames"_a = s.frames, "adapted"_a = s.adapted, "skipped"_a = s.skipped,

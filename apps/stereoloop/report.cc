@@ -159,6 +159,23 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
     return it == oracles.end() ? nullptr : it->second;
   };
 
+  // Baseline and oracle series are named per matcher (and the oracle per actuator set) when the
+  // experiment has several, so that each is compared with its own.
+  std::set<std::string> record_matchers, record_actuators;
+  for (const auto& r : records) {
+    if (r.value("status", "") != "ok") continue;
+    record_matchers.insert(MatcherOf(r));
+    if (r.at("kind") != "baseline") record_actuators.insert(ActuatorsOf(r));
+  }
+  const auto series_name = [&](const std::string& base, const Json& r, bool with_actuators) {
+    std::vector<std::string> parts;
+    if (with_actuators && record_actuators.size() > 1) parts.push_back(ActuatorsOf(r));
+    if (record_matchers.size() > 1) parts.push_back(MatcherOf(r));
+    std::string name = base;
+    for (std::size_t i = 0; i < parts.size(); ++i) name += (i == 0 ? " (" : ", ") + parts[i];
+    return parts.empty() ? name : name + ")";
+  };
+
   // ---- results.jsonl and the groups --------------------------------------------------------
   std::string jsonl;
   std::vector<Group> groups;
@@ -171,11 +188,13 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
     const bool ok = r.value("status", "") == "ok";
     if (r.at("kind") == "baseline" && ok) {
       for (const auto& [name, evaluation] : r.at("baselines").items()) {
-        baseline_series[name][SceneOf(r)].push_back(MetricOf(evaluation, metric));
+        baseline_series[series_name(name, r, false)][SceneOf(r)].push_back(
+            MetricOf(evaluation, metric));
       }
     } else if (r.at("kind") == "oracle" && ok) {
       line["gt"] = MetricOf(r.at("best"), metric);
-      baseline_series["oracle"][SceneOf(r)].push_back(MetricOf(r.at("best"), metric));
+      baseline_series[series_name("oracle", r, true)][SceneOf(r)].push_back(
+          MetricOf(r.at("best"), metric));
     } else if (r.at("kind") == "loop") {
       const Json& in = r.at("inputs");
       const std::string key = MatcherOf(r) + "\n" + ActuatorsOf(r) + "\n" +

@@ -53,11 +53,12 @@ elif kind == "convergence":
         ax.plot(range(1, len(ys) + 1), ys, label=c["label"])
     styles = {"opencv-default": "C7", "ros-default": "C8", "oracle": "k"}
     for s in data["series"]:
-        if s["label"] in styles:
+        base = s["label"].split(" (")[0]  # "oracle (u+block)": one per actuator set / matcher.
+        if base in styles:
             vs = [val(v) for v in s["values"].values()]
             vs = [v for v in vs if finite(v)]
             if vs:
-                ax.axhline(sum(vs) / len(vs), ls="--", lw=1, color=styles[s["label"]],
+                ax.axhline(sum(vs) / len(vs), ls="--", lw=1, color=styles[base],
                            label="%s (mean)" % s["label"])
     ax.set_xlabel("evaluations (matcher runs)")
     ax.set_ylabel("%s at the incumbent, mean over jobs" % metric)

@@ -11,9 +11,18 @@ over the same box (on the full lattice for 1 and 2 actuators, on a coarser grid 
 reference optimum; the table reports how many evaluations and how much wall time each controller
 needed to come within 1 % of it (in cost).
 
-Each job is one `stereoloop tune` run in its own folder; a rerun skips jobs whose result.json
-exists (results are written atomically by the CLI), so a killed study loses at most the jobs in
-flight. Writes OUT/results.csv and OUT/table.md (the tables of docs/controllers_results.md).
+Judged by the ground truth: every controller's pick against the plant's start point (OpenCV's
+defaults with the study's fixed values, one `stereoloop match`) and against the GT oracle (the
+lowest gt-bad-2 on the reference sweep's grid, which records the GT metrics at every point).
+
+Block matching runs as `fast-bm` by default (`--bm opencv-bm` for cv::StereoBM itself): the two
+give identical disparities (tests/fast_bm_parity_test.cc), so costs, picks and GT metrics do not
+depend on the choice; only wall times do.
+
+Each job is one `stereoloop tune` (or `match`) run in its own folder; a rerun skips jobs whose
+result.json (metrics.json) exists (results are written atomically by the CLI), so a killed study
+loses at most the jobs in flight. Writes OUT/results.csv and OUT/table.md (the tables of
+docs/controllers_results.md).
 """
 import argparse
 import csv
@@ -35,9 +44,9 @@ SCENES = {
     "Aloe": ("middlebury2006/Aloe", 80),
 }
 
-# Actuator sets per matcher: 1, 2 and 4 actuators.
+# Actuator sets per matcher kind ("bm": fast-bm or opencv-bm): 1, 2 and 4 actuators.
 ACTUATORS = {
-    "opencv-bm": {
+    "bm": {
         1: ["uniquenessRatio=0:60"],
         2: ["uniquenessRatio=0:60", "blockSize=5:31"],
         4: ["uniquenessRatio=0:60", "blockSize=5:31", "textureThreshold=0:60",
@@ -53,12 +62,12 @@ ACTUATORS = {
 # the full lattice where it is affordable, thinned on the wide axes otherwise (the full 4-D
 # lattices have millions of points; SGBM's P2 has a lattice step of 1 over 200..3000).
 REFERENCE_STEP = {
-    "opencv-bm": {1: "1", 2: "1,1", 4: "3,1,6,25"},
+    "bm": {1: "1", 2: "1,1", 4: "3,1,6,25"},
     "opencv-sgbm": {1: "1", 2: "1,20", 4: "3,200,1,25"},
 }
 # SGBM: P1 fixed below the P2 box so that every point satisfies P1 < P2; where P2 is not an
 # actuator it is 800 (32·blockSize², the value OpenCV's documentation suggests for grey images).
-FIXED = {"opencv-bm": ["blockSize=21"], "opencv-sgbm": ["blockSize=5", "P1=100", "P2=800"]}
+FIXED = {"bm": ["blockSize=21"], "opencv-sgbm": ["blockSize=5", "P1=100", "P2=800"]}
 
 CONTROLLERS = ["es", "nlopt:LN_SBPLX", "nlopt:LN_BOBYQA", "nlopt:GN_DIRECT_L", "ceres-surrogate",
                "sweep"]
@@ -68,12 +77,35 @@ CONTROLLER_OPTIONS = {"sweep": ["allow_partial=true"]}
 GT_METRICS = ["gt-bad-2", "gt-err-2", "gt-density"]
 
 
+def kind(matcher):
+    return "opencv-sgbm" if matcher == "opencv-sgbm" else "bm"
+
+
+def run(cmd, result_file):
+    if not os.path.exists(result_file):
+        done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if done.returncode != 0:
+            sys.exit(f"stereoloop failed ({' '.join(cmd)}):\n{done.stderr}")
+    with open(result_file) as f:
+        return json.load(f)
+
+
+def default_point(out, scene, matcher):
+    """The plant's start point (defaults with the fixed values): one match, its metrics."""
+    folder, ndisp = SCENES[scene]
+    cmd = [BIN, "match", "--scene", os.path.join(DATA, folder), "--matcher", matcher,
+           "--set", f"numDisparities={ndisp}", "--out", out]
+    for f in FIXED[kind(matcher)]:
+        cmd += ["--set", f]
+    return run(cmd, os.path.join(out, "metrics.json"))
+
+
 def tune(out, scene, matcher, actuators, controller, budget, options=(), threads=0):
     folder, ndisp = SCENES[scene]
     cmd = [BIN, "tune", "--scene", os.path.join(DATA, folder), "--matcher", matcher,
            "--set", f"numDisparities={ndisp}", "--controller", controller,
            "--budget", str(budget), "--seed", "1", "--no-plot", "--out", out]
-    for f in FIXED[matcher]:
+    for f in FIXED[kind(matcher)]:
         if not any(a.split("=")[0] == f.split("=")[0] for a in actuators):
             cmd += ["--set", f]
     for a in actuators:
@@ -82,12 +114,7 @@ def tune(out, scene, matcher, actuators, controller, budget, options=(), threads
         cmd += ["--option", o]
     if threads:
         cmd += ["--threads", str(threads)]
-    if not os.path.exists(os.path.join(out, "result.json")):
-        run = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if run.returncode != 0:
-            sys.exit(f"stereoloop tune failed ({' '.join(cmd)}):\n{run.stderr}")
-    with open(os.path.join(out, "result.json")) as f:
-        result = json.load(f)
+    result = run(cmd, os.path.join(out, "result.json"))
     with open(os.path.join(out, "trace.csv"), newline="") as f:
         trace = list(csv.DictReader(f))
     return result, trace
@@ -128,24 +155,72 @@ class Progress:
             sys.stderr.write("\n")
 
 
+def gt_tables(rows):
+    """The ground truth's view: each pick's gt-bad-2 against the start point's and the oracle's."""
+    lines = ["", "| scene | matcher | n | default gt-bad-2 [%] | oracle gt-bad-2 [%] | "
+             + " | ".join(CONTROLLERS) + " |",
+             "|---|---|---:|---:|---:|" + "---:|" * len(CONTROLLERS)]
+    plants = []
+    for r in rows:
+        key = (r["scene"], r["matcher"], r["actuators"])
+        if key not in plants:
+            plants.append(key)
+    for key in plants:
+        mine = {r["controller"]: r for r in rows
+                if (r["scene"], r["matcher"], r["actuators"]) == key}
+        first = next(iter(mine.values()))
+        lines.append(f"| {key[0]} | {key[1]} | {key[2]} | {fmt(first['default_gt-bad-2'])} "
+                     f"| {fmt(first['oracle_gt-bad-2'])} | "
+                     + " | ".join(fmt(mine[c]["gt-bad-2"]) if c in mine else "n/a"
+                                  for c in CONTROLLERS) + " |")
+    lines += ["", "| controller | better than the default (gt-bad-2) | mean gt-bad-2 [%] "
+              "| mean default [%] | mean oracle [%] | mean gap to the oracle [points] "
+              "| better density and no more outliers than the default |",
+              "|---|---:|---:|---:|---:|---:|---:|"]
+    for c in CONTROLLERS:
+        mine = [r for r in rows if r["controller"] == c and r["gt-bad-2"] is not None
+                and r["default_gt-bad-2"] is not None and r["oracle_gt-bad-2"] is not None]
+        if not mine:
+            continue
+        better = sum(1 for r in mine if r["gt-bad-2"] < r["default_gt-bad-2"])
+        win = sum(1 for r in mine if r["gt-density"] > r["default_gt-density"]
+                  and r["gt-err-2"] <= r["default_gt-err-2"])
+        mean = lambda k: statistics.mean(r[k] for r in mine)
+        gap = statistics.mean(r["gt-bad-2"] - r["oracle_gt-bad-2"] for r in mine)
+        lines.append(f"| {c} | {better}/{len(mine)} | {fmt(mean('gt-bad-2'))} "
+                     f"| {fmt(mean('default_gt-bad-2'))} | {fmt(mean('oracle_gt-bad-2'))} "
+                     f"| {fmt(gap)} | {win}/{len(mine)} |")
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "controllers"))
     ap.add_argument("--budget", type=int, default=60)
-    ap.add_argument("--quick", action="store_true", help="teddy and opencv-bm only")
+    ap.add_argument("--quick", action="store_true", help="teddy and block matching only")
+    ap.add_argument("--bm", default="fast-bm", choices=["fast-bm", "opencv-bm"],
+                    help="the block matcher (identical disparities; default fast-bm)")
     args = ap.parse_args()
     scenes = ["teddy"] if args.quick else list(SCENES)
-    matchers = ["opencv-bm"] if args.quick else list(ACTUATORS)
+    matchers = [args.bm] if args.quick else [args.bm, "opencv-sgbm"]
     plants = [(s, m, n) for s in scenes for m in matchers for n in (1, 2, 4)]
     progress = Progress(len(plants) * (len(CONTROLLERS) + 1))
     rows = []
+    defaults = {}
     for scene, matcher, n in plants:
-        names = ACTUATORS[matcher][n]
+        names = ACTUATORS[kind(matcher)][n]
         tag = f"{scene}/{matcher}/{n}"
+        if (scene, matcher) not in defaults:
+            default_dir = os.path.join(args.out, scene, matcher, "default")
+            defaults[(scene, matcher)] = default_point(default_dir, scene, matcher)["metrics"]
+        default = defaults[(scene, matcher)]
         ref_dir = os.path.join(args.out, scene, matcher, f"{n}act", "reference-sweep")
-        step = REFERENCE_STEP[matcher][n]
-        ref, _ = tune(ref_dir, scene, matcher, names, "sweep", 100000, [f"step={step}"])
+        step = REFERENCE_STEP[kind(matcher)][n]
+        ref, ref_trace = tune(ref_dir, scene, matcher, names, "sweep", 100000, [f"step={step}"])
         progress.step(tag + " reference sweep")
+        # The GT oracle: the grid point of least gt-bad-2 (ties: the earlier one).
+        oracle = min((r for r in ref_trace if r.get("gt-bad-2")),
+                     key=lambda r: float(r["gt-bad-2"]))
         optimum = ref["cost"]
         target = optimum + 0.01 * abs(optimum)
         for controller in CONTROLLERS:
@@ -164,6 +239,8 @@ def main():
             for g in GT_METRICS:
                 row[g] = result["metrics"].get(g)
                 row["sweep_" + g] = ref["metrics"].get(g)
+                row["default_" + g] = default.get(g)
+                row["oracle_" + g] = float(oracle[g]) if oracle.get(g) else None
             rows.append(row)
             progress.step(f"{tag} {controller}")
 
@@ -199,6 +276,7 @@ def main():
                      f"| {fmt(med([r['evals_to_1pct'] for r in hits]), 0)} "
                      f"| {fmt(med([r['seconds_to_1pct'] for r in hits]), 1)} "
                      f"| {fmt(med([r['evaluations'] for r in mine]), 0)} |")
+    lines += gt_tables(rows)
     table = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, "table.md"), "w") as f:
         f.write(table)

@@ -145,3 +145,16 @@ def test_adaptive_matcher_steps_per_frame(scene, tmp_path):
     config.write_text("matcher: opencv-bm\nparameters: {numDisparitie: 48}\n")
     with pytest.raises(stereoloop.NotFound, match="numDisparitie"):
         stereoloop.AdaptiveMatcher(str(config))
+
+
+def test_scene_frame_applies_a_photometric_schedule(scene):
+    last = scene.frame("frames=5,exposure=1:0.5,noise=0", 4)
+    first = scene.frame("frames=5,exposure=1:0.5,noise=0", 0)
+    assert np.array_equal(first.left, scene.left)
+    ratio = last.left.astype(float).mean() / scene.left.astype(float).mean()
+    assert 0.45 < ratio < 0.55
+    assert np.array_equal(np.isnan(last.ground_truth), np.isnan(scene.ground_truth))
+    with pytest.raises(Exception, match="frames"):
+        scene.frame("frames=5", 5)
+    with pytest.raises(Exception, match="exposure"):
+        scene.frame("frames=5,exposure=-1", 0)
