@@ -270,6 +270,25 @@ TEST(CompareCliTest, TinyExperimentWritesRecordsResultsAndSummaries) {
     EXPECT_GE(win, 0.0);
     EXPECT_LE(win, 1.0);
     EXPECT_GE(std::stod(row.at("mean_gap_to_oracle")), -1e-9);
+    // Denser than OpenCV's default with no more outliers: recount it from the records.
+    int denser = 0, compared = 0;
+    for (const auto& l : lines) {
+      if (l.at("kind") != "loop" ||
+          l.at("inputs").at("controller").at("label") != row.at("controller") ||
+          l.at("inputs").at("objective").at("label") != row.at("objective")) {
+        continue;
+      }
+      const auto& d = baseline.at(l.at("inputs").at("scene").at("label"))
+                          .at("baselines")
+                          .at("opencv-default")
+                          .at("metrics");
+      const auto& m = l.at("best").at("metrics");
+      ++compared;
+      denser += m.at("gt-density").get<double>() > d.at("gt-density").get<double>() &&
+                m.at("gt-err-2").get<double>() <= d.at("gt-err-2").get<double>();
+    }
+    ASSERT_EQ(compared, 2);
+    EXPECT_DOUBLE_EQ(std::stod(row.at("denser_no_more_outliers_vs_opencv")), denser / 2.0);
   }
   EXPECT_EQ(rows.size(), 4u + 3u);
   for (const char* c :

@@ -55,6 +55,9 @@ struct Group {
   std::string matcher, actuators, objective, controller;
   std::vector<double> gt, vs_opencv, vs_ros, gap, evaluations, seconds;
   int wins_opencv = 0, compared_opencv = 0, wins_ros = 0, compared_ros = 0;
+  // Denser than OpenCV's default (gt-density) without more outliers (gt-err-2), on scenes where
+  // both are measured for the pick and the default.
+  int denser_opencv = 0, compared_density = 0;
   int jobs = 0, failed = 0;
   std::map<std::string, std::vector<double>> per_scene;
   std::vector<std::vector<double>> curves;  // GT at the incumbent, per evaluation.
@@ -149,10 +152,13 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
     if (r.at("kind") == "oracle")
       oracles[SceneOf(r) + "\n" + MatcherOf(r) + "\n" + ActuatorsOf(r)] = &r;
   }
-  const auto baseline_value = [&](const Json& r, const char* which) {
+  const auto baseline_metric = [&](const Json& r, const char* which, const std::string& name) {
     const auto it = baselines.find({SceneOf(r), MatcherOf(r)});
     if (it == baselines.end() || !it->second->at("baselines").contains(which)) return kNaN;
-    return MetricOf(it->second->at("baselines").at(which), metric);
+    return MetricOf(it->second->at("baselines").at(which), name);
+  };
+  const auto baseline_value = [&](const Json& r, const char* which) {
+    return baseline_metric(r, which, metric);
   };
   const auto oracle_record = [&](const Json& r) -> const Json* {
     const auto it = oracles.find(SceneOf(r) + "\n" + MatcherOf(r) + "\n" + ActuatorsOf(r));
@@ -244,6 +250,17 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
           if (d > kTie) ++g.wins_opencv;
           g.vs_opencv.push_back(std::isfinite(gt) ? d : kNaN);
         }
+        if (!r.at("best").is_null()) {
+          const double density = MetricOf(r.at("best"), "gt-density");
+          const double outliers = MetricOf(r.at("best"), "gt-err-2");
+          const double default_density = baseline_metric(r, "opencv-default", "gt-density");
+          const double default_outliers = baseline_metric(r, "opencv-default", "gt-err-2");
+          if (std::isfinite(density) && std::isfinite(outliers) && std::isfinite(default_density) &&
+              std::isfinite(default_outliers)) {
+            ++g.compared_density;
+            if (density > default_density && outliers <= default_outliers) ++g.denser_opencv;
+          }
+        }
         if (std::isfinite(ros)) {
           ++g.compared_ros;
           const double d = std::isfinite(gt) ? better_by(gt, ros) : -1.0;
@@ -273,10 +290,11 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
   };
 
   // ---- summary.csv ---------------------------------------------------------------------------
-  std::string csv = CsvRow({"matcher", "actuators", "objective", "controller", "jobs", "failed",
-                            "metric", "mean", "median", "win_rate_vs_opencv", "win_rate_vs_ros",
-                            "mean_improvement_vs_opencv", "mean_improvement_vs_ros",
-                            "mean_gap_to_oracle", "mean_evaluations", "mean_wall_seconds"});
+  std::string csv =
+      CsvRow({"matcher", "actuators", "objective", "controller", "jobs", "failed", "metric", "mean",
+              "median", "win_rate_vs_opencv", "win_rate_vs_ros", "mean_improvement_vs_opencv",
+              "mean_improvement_vs_ros", "mean_gap_to_oracle", "mean_evaluations",
+              "mean_wall_seconds", "denser_no_more_outliers_vs_opencv"});
   const auto rate = [](int wins, int n) { return n == 0 ? kNaN : static_cast<double>(wins) / n; };
   for (const auto& g : groups) {
     csv += CsvRow({g.matcher, g.actuators, g.objective, g.controller, std::to_string(g.jobs),
@@ -284,14 +302,14 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
                    Cell(rate(g.wins_opencv, g.compared_opencv)),
                    Cell(rate(g.wins_ros, g.compared_ros)), Cell(Mean(g.vs_opencv)),
                    Cell(Mean(g.vs_ros)), Cell(Mean(g.gap)), Cell(Mean(g.evaluations)),
-                   Cell(Mean(g.seconds))});
+                   Cell(Mean(g.seconds)), Cell(rate(g.denser_opencv, g.compared_density))});
   }
   for (const auto& [name, per_scene] : baseline_series) {
     std::vector<double> all;
     for (const auto& [scene, values] : per_scene)
       all.insert(all.end(), values.begin(), values.end());
     csv += CsvRow({"", "", "", name, std::to_string(all.size()), "0", metric, Cell(Mean(all)),
-                   Cell(Median(all)), "", "", "", "", "", "", ""});
+                   Cell(Median(all)), "", "", "", "", "", "", "", ""});
   }
   WriteTextAtomically(out_dir / "summary.csv", csv);
   stats.written.push_back("summary.csv");
@@ -310,18 +328,21 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
       metric + " is strictly " + better + " than the " +
       "default's on the same scene. Improvement: how much better than the default (positive " +
       "= better). Gap to oracle: how much worse than the GT oracle's best over the same search " +
-      "space (0 = as good).\n\n"
+      "space (0 = as good). Denser: share of jobs whose pick has more gt-density than "
+      "OpenCV's default without a higher gt-err-2 (more of the image filled, no more "
+      "outliers).\n\n"
       "| matcher | actuators | objective | controller | jobs | mean | median | win vs OpenCV "
-      "| win vs ROS | impr. vs OpenCV | gap to oracle | evaluations | time [s] |\n"
-      "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+      "| win vs ROS | impr. vs OpenCV | gap to oracle | denser vs OpenCV | evaluations "
+      "| time [s] |\n"
+      "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& g : groups) {
     md += "| " + g.matcher + " | " + g.actuators + " | " + g.objective + " | " + g.controller +
           " | " + std::to_string(g.jobs) +
           (g.failed ? " (" + std::to_string(g.failed) + " failed)" : "") + " | " + Md(Mean(g.gt)) +
           " | " + Md(Median(g.gt)) + " | " + Percent(g.wins_opencv, g.compared_opencv) + " | " +
           Percent(g.wins_ros, g.compared_ros) + " | " + Md(Mean(g.vs_opencv)) + " | " +
-          Md(Mean(g.gap)) + " | " + Md(Mean(g.evaluations), 1) + " | " + Md(Mean(g.seconds), 2) +
-          " |\n";
+          Md(Mean(g.gap)) + " | " + Percent(g.denser_opencv, g.compared_density) + " | " +
+          Md(Mean(g.evaluations), 1) + " | " + Md(Mean(g.seconds), 2) + " |\n";
   }
   md += "\n## Baselines\n\n| baseline | scenes | mean | median |\n|---|---:|---:|---:|\n";
   for (const auto& [name, per_scene] : baseline_series) {

@@ -35,7 +35,8 @@ if kind == "per_scene":
     scenes, series = data["scenes"], data["series"]
     n = max(1, len(series))
     width = 0.8 / n
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.3 * n * len(scenes) + 3.0), 4.8))
+    # Wide enough for the bars, but no wider than a page can show (thin bars beyond that).
+    fig, ax = plt.subplots(figsize=(min(16.0, max(6.0, 0.3 * n * len(scenes) + 3.0)), 4.8))
     colours = plt.get_cmap("tab20" if n > 10 else "tab10")
     for i, s in enumerate(series):
         xs = [j + (i - (n - 1) / 2.0) * width for j in range(len(scenes))]
