@@ -28,6 +28,32 @@ find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Sanitizers for every target: "address,undefined" (ASan + UBSan) or "thread" (TSan); empty = none.
+# UBSan stops at the first error (no recovery) so that a test fails rather than prints.
+set(STEREOLOOP_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread | empty")
+if(STEREOLOOP_SANITIZE)
+  if(NOT STEREOLOOP_SANITIZE MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
+    message(FATAL_ERROR "STEREOLOOP_SANITIZE='${STEREOLOOP_SANITIZE}': use address,undefined, "
+                        "address, undefined or thread")
+  endif()
+  add_compile_options(-fsanitize=${STEREOLOOP_SANITIZE} -fno-omit-frame-pointer -g)
+  if(STEREOLOOP_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+  add_link_options(-fsanitize=${STEREOLOOP_SANITIZE})
+  # An interpreter that is not instrumented (the Python tests) must load the runtime first.
+  set(_runtime "")
+  if(STEREOLOOP_SANITIZE MATCHES "address")
+    set(_runtime libasan.so)
+  elseif(STEREOLOOP_SANITIZE STREQUAL "thread")
+    set(_runtime libtsan.so)
+  endif()
+  if(_runtime)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_runtime}
+                    OUTPUT_VARIABLE STEREOLOOP_SANITIZER_PRELOAD OUTPUT_STRIP_TRAILING_WHITESPACE)
+  endif()
+endif()
+
 # Output binaries next to each other so the CLI and the tests find plugin modules predictably.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")

@@ -58,7 +58,13 @@ if(STEREOLOOP_BUILD_TESTS)
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
               ${CMAKE_CURRENT_SOURCE_DIR}/tests
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(python_tests PROPERTIES TIMEOUT 300
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;STEREOLOOP_PLUGIN_PATH=;PYTHONDONTWRITEBYTECODE=1")
+    set(_environment "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;STEREOLOOP_PLUGIN_PATH=;PYTHONDONTWRITEBYTECODE=1")
+    if(STEREOLOOP_SANITIZER_PRELOAD)
+      # The interpreter is not instrumented: the sanitizer runtime goes first, and CPython's own
+      # allocations that live until exit are not reported as leaks.
+      list(APPEND _environment "LD_PRELOAD=${STEREOLOOP_SANITIZER_PRELOAD}"
+           "ASAN_OPTIONS=detect_leaks=0")
+    endif()
+    set_tests_properties(python_tests PROPERTIES TIMEOUT 300 ENVIRONMENT "${_environment}")
   endif()
 endif()

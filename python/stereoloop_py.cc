@@ -241,7 +241,7 @@ py::dict Evaluate(const py::array& disparity, const py::object& scene,
 std::vector<Actuator> ActuatorsFrom(const py::object& actuators, const ParameterSpec& spec) {
   std::vector<Actuator> out;
   if (actuators.is_none()) {
-    out.push_back(Actuator::Parse("uniquenessRatio", spec));
+    out.push_back(Actuator::Parse(kDefaultActuator, spec));
   } else if (py::isinstance<py::dict>(actuators)) {
     for (const auto& [key, box] : actuators.cast<py::dict>()) {
       const std::string name = key.cast<std::string>();
@@ -529,7 +529,7 @@ PYBIND11_MODULE(stereoloop, m) {
         "default: the scene's.");
   m.def("tune", &Tune, "scene"_a, "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
         "actuators"_a = py::none(), "objective"_a = "",
-        "constraints"_a = std::vector<std::string>{}, "controller"_a = "es",
+        "constraints"_a = std::vector<std::string>{}, "controller"_a = kDefaultController,
         "options"_a = std::map<std::string, std::string>{}, "budget"_a = 200, "seed"_a = 1,
         "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(),
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune'. actuators: "

@@ -38,5 +38,6 @@ add_test(NAME install_and_embed_example
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
           "-DPYTHON=$<$<TARGET_EXISTS:stereoloop_python>:${STEREOLOOP_PYTHON_EXECUTABLE}>"
+          "-DSANITIZE=${STEREOLOOP_SANITIZE}" "-DSANITIZER_PRELOAD=${STEREOLOOP_SANITIZER_PRELOAD}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example_test.cmake)
 set_tests_properties(install_and_embed_example PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

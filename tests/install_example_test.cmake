@@ -30,8 +30,14 @@ endforeach()
 
 # The example sees nothing of the build tree: no plugin path, only the prefix.
 set(ENV{STEREOLOOP_PLUGIN_PATH} "")
+# A sanitized package needs its consumers to link the sanitizer runtime too.
+set(example_flags "")
+if(SANITIZE)
+  set(example_flags "-DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}"
+                    "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE}")
+endif()
 run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/examples/embed" -B "${WORK_DIR}/build"
-    -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}")
+    -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}" ${example_flags})
 run(${CMAKE_COMMAND} --build "${WORK_DIR}/build" --target embed_example -j2)
 run("${WORK_DIR}/build/embed_example")
 message(STATUS "${run_output}")
@@ -51,6 +57,10 @@ if(PYTHON)
     message(FATAL_ERROR "the Python module was built but not installed")
   endif()
   set(ENV{PYTHONPATH} "${prefix}/lib/python3/dist-packages")
+  if(SANITIZER_PRELOAD)
+    set(ENV{LD_PRELOAD} "${SANITIZER_PRELOAD}")
+    set(ENV{ASAN_OPTIONS} "detect_leaks=0")
+  endif()
   file(WRITE "${WORK_DIR}/import_check.py"
        "import stereoloop\n"
        "plugins = stereoloop.plugins()\n"

@@ -26,13 +26,9 @@
 
 namespace stereoloop::cli {
 
-// Defaults when neither a flag nor a preset says otherwise.
-// The paper's controller: always built, works offline and online, on integer lattices.
-inline constexpr const char* kDefaultController = "es";
-// The paper's actuator.
-inline constexpr const char* kDefaultActuator = "uniquenessRatio";
-// The default objective (kDefaultObjectiveMetric with DefaultVoxelConstraint) is libcore's
-// (objective.h): tune measures the voxel count once at the start point before the loop runs.
+// Defaults when neither a flag nor a preset says otherwise: libcore's built-in loop (objective.h:
+// kDefaultController, kDefaultActuator, kDefaultObjectiveMetric with DefaultVoxelConstraint);
+// tune measures the voxel count once at the start point before the loop runs.
 
 struct LoopOptions {
   enum class Mode {

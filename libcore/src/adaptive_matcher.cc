@@ -14,10 +14,6 @@ namespace stereoloop {
 
 namespace {
 
-// The defaults of `stereoloop tune` (apps/stereoloop/loop_options.h), repeated here since the
-// library does not depend on the CLI.
-constexpr const char* kDefaultController = "es";
-constexpr const char* kDefaultActuator = "uniquenessRatio";
 // Weight of the newest sample in the running estimate of the adaptation time.
 constexpr double kEstimateWeight = 0.2;
 
