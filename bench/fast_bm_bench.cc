@@ -5,7 +5,9 @@
 //   FastBmSweepU   101 computes, uniquenessRatio 0..100, from emptied caches;
 //   FastBmSweep2D  808 computes, uniquenessRatio 0..100 x 8 textureThreshold values;
 //   FastBmHash     the content hash of both views that every compute takes to find its cache
-//                  entries (part of the stage-3 recompute: the floor of a cached evaluation).
+//                  entries (part of the stage-3 recompute: the floor of a cached evaluation);
+//   FloorSweep2D   808 times the hash and a fresh 1-byte valid mask: what any 808-evaluation
+//                  sweep costs under the Matcher contract before deciding a single pixel.
 // Each at 1 thread and at all cores (OpenCV's threads and a TBB arena both limited), on teddy
 // (64 disparities), a synthetic 640x480 pair (64) and KITTI 000070 (128). A sweep at all cores
 // runs its evaluations on TBB with one clone per thread, as MatcherPlant does. scripts/bench
@@ -186,6 +188,26 @@ void Register(const BenchScene& s, int threads) {
                                    for (auto _ : st) {
                                      EmptyCaches(&prototype);
                                      Sweep(prototype, pair, points, threads);
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  // The floor of any 808-evaluation sweep under the Matcher contract: each evaluation returns a
+  // Disparity with a valid mask of its own (one byte per pixel, allocated and written) and finds
+  // its cache entry by the content hash. No per-pixel decision at all.
+  benchmark::RegisterBenchmark(("FloorSweep2D" + suffix).c_str(),
+                               [&s, threads](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     tbb::parallel_for(0, 808, [&](int) {
+                                       benchmark::DoNotOptimize(
+                                           matchers::fast_bm::HashPair(pair.left, pair.right));
+                                       cv::Mat valid(pair.size(), CV_8UC1);
+                                       valid.setTo(cv::Scalar::all(255));
+                                       benchmark::DoNotOptimize(valid.data);
+                                     });
                                    }
                                  });
                                })
