@@ -36,12 +36,14 @@ if(STEREOLOOP_SANITIZE)
     message(FATAL_ERROR "STEREOLOOP_SANITIZE='${STEREOLOOP_SANITIZE}': use address,undefined, "
                         "address, undefined or thread")
   endif()
-  add_compile_options(-fsanitize=${STEREOLOOP_SANITIZE} -fno-omit-frame-pointer -g)
+  add_compile_options(-fsanitize=${STEREOLOOP_SANITIZE} -fno-omit-frame-pointer)
   if(STEREOLOOP_SANITIZE MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
   add_link_options(-fsanitize=${STEREOLOOP_SANITIZE})
-  # An interpreter that is not instrumented (the Python tests) must load the runtime first.
+  # An interpreter that is not instrumented (the Python tests) must load the runtime first, and
+  # libstdc++ with it: the runtime's __cxa_throw interceptor looks the real one up at start-up,
+  # before the extension module would bring libstdc++ in (else the first C++ exception aborts).
   set(_runtime "")
   if(STEREOLOOP_SANITIZE MATCHES "address")
     set(_runtime libasan.so)
@@ -50,7 +52,10 @@ if(STEREOLOOP_SANITIZE)
   endif()
   if(_runtime)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_runtime}
-                    OUTPUT_VARIABLE STEREOLOOP_SANITIZER_PRELOAD OUTPUT_STRIP_TRAILING_WHITESPACE)
+                    OUTPUT_VARIABLE _runtime_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                    OUTPUT_VARIABLE _stdcxx_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(STEREOLOOP_SANITIZER_PRELOAD "${_runtime_path}:${_stdcxx_path}")
   endif()
 endif()
 
