@@ -3,12 +3,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "loop_cli_test_util.h"
@@ -331,6 +333,79 @@ TEST(CompareCliTest, RerunAfterAnInterruptedRunEqualsAnUninterruptedOne) {
   const CommandResult again = Compare(Quote(file) + " --out " + Quote(out) + " --no-plot");
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_THAT(again.output, HasSubstr("ran:        0 jobs, kept 12 finished earlier"));
+}
+
+// A run killed with SIGKILL twice, at different points, then rerun to the end: the records of
+// finished jobs are kept, nothing half-written is read as finished, and the final results equal
+// an uninterrupted run's. The experiment is slow enough (about 20 jobs of a few tenths of a
+// second, one at a time) for the kills to land mid-run.
+TEST(CompareCliTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
+  const fs::path dir = MakeTempDir("compare-sigkill");
+  const fs::path file = WriteFile(dir, "slow.yaml", R"(name: slow
+scenes:
+  - synthetic:width=320,height=240,seed=1
+  - synthetic:width=320,height=240,seed=2
+matchers:
+  - {name: opencv-bm, set: {numDisparities: 32, blockSize: 9}}
+actuators:
+  - [uniquenessRatio=0:30]
+  - [uniquenessRatio=0:30, blockSize=5:15]
+objectives:
+  - {expression: "outlier-fraction+lr-consistency", label: mix}
+controllers:
+  - es
+  - nlopt:LN_SBPLX
+budget: 25
+oracle: {metric: gt-bad-2, max_points: 30}
+baselines: {ros: false}
+)");
+  const fs::path reference = dir / "reference";
+  ASSERT_EQ(Compare(Quote(file) + " --out " + Quote(reference) + " --jobs 1 --no-plot").exit_code,
+            0);
+  const auto count_records = [](const fs::path& jobs) {
+    int n = 0;
+    if (!fs::exists(jobs)) return 0;
+    // Records only: a killed writer's temporary file (".ID.tmp-....json") is not one.
+    for (const auto& e : fs::directory_iterator(jobs)) {
+      const std::string name = e.path().filename().string();
+      n += e.path().extension() == ".json" && name.front() != '.';
+    }
+    return n;
+  };
+  const int total = count_records(reference / "jobs");
+  ASSERT_GE(total, 10);
+
+  const fs::path out = dir / "out";
+  int killed = 0;
+  for (const int after : {2, total / 2}) {
+    // Start in the background, wait until `after` records exist, then SIGKILL.
+    const CommandResult started =
+        stereoloop::testing::Run("'" + CliPath().string() + "' compare " + Quote(file) + " --out " +
+                                 Quote(out) + " --jobs 1 --no-plot > /dev/null 2>&1 & echo $!");
+    const std::string pid = started.output.substr(0, started.output.find('\n'));
+    ASSERT_FALSE(pid.empty());
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (count_records(out / "jobs") < after && std::chrono::steady_clock::now() < deadline &&
+           stereoloop::testing::Run("kill -0 " + pid + " 2>/dev/null").exit_code == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (stereoloop::testing::Run("kill -9 " + pid + " 2>/dev/null").exit_code == 0) ++killed;
+    while (stereoloop::testing::Run("kill -0 " + pid + " 2>/dev/null").exit_code == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    EXPECT_FALSE(fs::exists(out / "results.jsonl"));  // Written only by a finished run.
+  }
+  EXPECT_EQ(killed, 2) << "a run ended before its kill: the experiment is too fast for the test";
+  const int kept = count_records(out / "jobs");
+  EXPECT_GE(kept, 2);
+  EXPECT_LT(kept, total);
+
+  const CommandResult r = Compare(Quote(file) + " --out " + Quote(out) + " --jobs 1 --no-plot");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("kept " + std::to_string(kept) + " finished earlier"));
+  EXPECT_EQ(ReadLines(out / "results.jsonl"), ReadLines(reference / "results.jsonl"));
+  EXPECT_EQ(SummaryRows(out / "summary.csv"), SummaryRows(reference / "summary.csv"));
+  EXPECT_EQ(count_records(out / "jobs"), total);
 }
 
 TEST(CompareCliTest, ShardsMergedEqualAnUnshardedRun) {
