@@ -409,6 +409,27 @@ TEST(TuneCliTest, IllegalStartPointIsRefused) {
   EXPECT_FALSE(fs::exists(out / "result.json"));
 }
 
+// A black pair gives the matcher nothing to match: every point is degenerate. The run still
+// ends normally with finite costs (never NaN), and says so.
+TEST(TuneCliTest, ADegenerateSceneGivesFiniteCostsAndAWarning) {
+  const fs::path dir = MakeTempDir("tune-black");
+  cv::imwrite((dir / "black.png").string(), cv::Mat::zeros(64, 96, CV_8UC1));
+  const CommandResult r =
+      RunCli("tune --left " + Quote(dir / "black.png") + " --right " + Quote(dir / "black.png") +
+             " --matcher opencv-bm --set numDisparities=16 --set blockSize=9 --budget 6 "
+             "--no-plot --out " +
+             Quote(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("every point the controller evaluated is degenerate"));
+  const auto j = ReadJson(dir / "out" / "result.json");
+  ASSERT_TRUE(j["cost"].is_number());
+  EXPECT_TRUE(std::isfinite(j["cost"].get<double>()));
+  for (const auto& row : ReadCsvTable(dir / "out" / "trace.csv").rows) {
+    EXPECT_TRUE(std::isfinite(std::stod(row.at("cost")))) << row.at("cost");
+    EXPECT_FALSE(row.at("note").empty());  // Why the point is degenerate.
+  }
+}
+
 TEST(TuneCliTest, GroundTruthObjectiveOnASceneWithoutGroundTruth) {
   // Plain files have no ground truth: a GT objective is refused before anything runs.
   const fs::path dir = MakeTempDir("tune-nogt");

@@ -224,6 +224,16 @@ int RunTune(int argc, char** argv) {
                 "; nothing written but the folder");
   }
 
+  // Every point degenerate (no valid disparity, or an objective metric undefined, at each): the
+  // run is complete and its files are written, but its "best" is no better than any other point.
+  if (summary.best_cost >= Objective::kDegenerateCost) {
+    std::cerr << "warning: every point the controller evaluated is degenerate (cost "
+              << Number(Objective::kDegenerateCost)
+              << "): the matcher found no usable disparity anywhere in the box; the images may "
+                 "give it nothing to match (textureless, black or saturated?); trace.csv's note "
+                 "column says why for each point\n";
+  }
+
   // ---- results --------------------------------------------------------------------------------
   const ParameterSet best = plant.ToParameters(summary.best_x);
   std::map<std::string, MetricValue> best_metrics = summary.best_metrics;
