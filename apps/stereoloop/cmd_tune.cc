@@ -229,9 +229,10 @@ int RunTune(int argc, char** argv) {
   if (summary.best_cost >= Objective::kDegenerateCost) {
     std::cerr << "warning: every point the controller evaluated is degenerate (cost "
               << Number(Objective::kDegenerateCost)
-              << "): the matcher found no usable disparity anywhere in the box; the images may "
-                 "give it nothing to match (textureless, black or saturated?); trace.csv's note "
-                 "column says why for each point\n";
+              << "): no point gave the objective a value (no valid disparity, none in the "
+                 "horopter, or an undefined metric); the images may give the matcher nothing to "
+                 "match (textureless, black or saturated?) or the horopter may miss the scene; "
+                 "trace.csv's note column says why for each point\n";
   }
 
   // ---- results --------------------------------------------------------------------------------
