@@ -98,6 +98,25 @@ void Sweep(const Matcher& prototype, const StereoPair& pair,
   });
 }
 
+// A sweep over `points` from emptied caches: every iteration computes stages 1-2 once and
+// decides every point.
+void RegisterSweep(const std::string& name, const BenchScene& s, int threads,
+                   std::vector<ParameterSet> points) {
+  benchmark::RegisterBenchmark(name.c_str(),
+                               [&s, threads, points](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 matchers::FastBm prototype;
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     EmptyCaches(&prototype);
+                                     Sweep(prototype, pair, points, threads);
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+}
+
 void Register(const BenchScene& s, int threads) {
   const std::string suffix = "/" + s.name + "/threads:" + std::to_string(threads);
   const ParameterSet base = {{"numDisparities", s.num_disparities}};
@@ -152,65 +171,38 @@ void Register(const BenchScene& s, int threads) {
       })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
-  benchmark::RegisterBenchmark(("FastBmSweepU" + suffix).c_str(),
-                               [&s, threads, base](benchmark::State& st) {
-                                 const StereoPair& pair = Pair(s);
-                                 std::vector<ParameterSet> points;
-                                 for (int u = 0; u <= 100; ++u) {
-                                   ParameterSet p = base;
-                                   p["uniquenessRatio"] = u;
-                                   points.push_back(p);
-                                 }
-                                 matchers::FastBm prototype;
-                                 WithThreads(threads, [&] {
-                                   for (auto _ : st) {
-                                     EmptyCaches(&prototype);
-                                     Sweep(prototype, pair, points, threads);
-                                   }
-                                 });
-                               })
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
-  benchmark::RegisterBenchmark(("FastBmSweep2D" + suffix).c_str(),
-                               [&s, threads, base](benchmark::State& st) {
-                                 const StereoPair& pair = Pair(s);
-                                 std::vector<ParameterSet> points;
-                                 for (int t : kTextureValues) {
-                                   for (int u = 0; u <= 100; ++u) {
-                                     ParameterSet p = base;
-                                     p["uniquenessRatio"] = u;
-                                     p["textureThreshold"] = t;
-                                     points.push_back(p);
-                                   }
-                                 }
-                                 matchers::FastBm prototype;
-                                 WithThreads(threads, [&] {
-                                   for (auto _ : st) {
-                                     EmptyCaches(&prototype);
-                                     Sweep(prototype, pair, points, threads);
-                                   }
-                                 });
-                               })
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
+  std::vector<ParameterSet> sweep_u, sweep_2d;
+  for (int u = 0; u <= 100; ++u) {
+    ParameterSet p = base;
+    p["uniquenessRatio"] = u;
+    sweep_u.push_back(p);
+  }
+  for (int t : kTextureValues) {
+    for (ParameterSet p : sweep_u) {
+      p["textureThreshold"] = t;
+      sweep_2d.push_back(p);
+    }
+  }
+  RegisterSweep("FastBmSweepU" + suffix, s, threads, sweep_u);
+  RegisterSweep("FastBmSweep2D" + suffix, s, threads, sweep_2d);
   // The floor of any 808-evaluation sweep under the Matcher contract: each evaluation returns a
   // Disparity with a valid mask of its own (one byte per pixel, allocated and written) and finds
   // its cache entry by the content hash. No per-pixel decision at all.
-  benchmark::RegisterBenchmark(("FloorSweep2D" + suffix).c_str(),
-                               [&s, threads](benchmark::State& st) {
-                                 const StereoPair& pair = Pair(s);
-                                 WithThreads(threads, [&] {
-                                   for (auto _ : st) {
-                                     tbb::parallel_for(0, 808, [&](int) {
-                                       benchmark::DoNotOptimize(
-                                           matchers::fast_bm::HashPair(pair.left, pair.right));
-                                       cv::Mat valid(pair.size(), CV_8UC1);
-                                       valid.setTo(cv::Scalar::all(255));
-                                       benchmark::DoNotOptimize(valid.data);
-                                     });
-                                   }
-                                 });
-                               })
+  benchmark::RegisterBenchmark(
+      ("FloorSweep2D" + suffix).c_str(),
+      [&s, threads](benchmark::State& st) {
+        const StereoPair& pair = Pair(s);
+        WithThreads(threads, [&] {
+          for (auto _ : st) {
+            tbb::parallel_for(0, 808, [&](int) {
+              benchmark::DoNotOptimize(matchers::fast_bm::HashPair(pair.left, pair.right));
+              cv::Mat valid(pair.size(), CV_8UC1);
+              valid.setTo(cv::Scalar::all(255));
+              benchmark::DoNotOptimize(valid.data);
+            });
+          }
+        });
+      })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
 }
