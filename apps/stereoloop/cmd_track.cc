@@ -132,8 +132,7 @@ int RunTrack(int argc, char** argv) {
   ParseArguments(app, argc, argv);
   std::string error;
   RequireValid(options.IsValid(&error), error);
-  if (!options.loop.preset.empty())
-    options.matcher.preset_set = FindPreset(options.loop.preset).set;
+  ApplyPresetParameters(options.loop, &options.matcher);
 
   LoopRequest request = PrepareLoop(options.loop, LoopOptions::Mode::kTrack);
 

@@ -159,8 +159,7 @@ int RunTune(int argc, char** argv) {
   RequireValid(options.IsValid(&error), error);
   // No loop chosen at all: the objective study's recommendation for this matcher, if any.
   const Preset* recommended = UseRecommendedPreset(matcher_name, &options.loop);
-  if (!options.loop.preset.empty())
-    options.matcher.preset_set = FindPreset(options.loop.preset).set;
+  ApplyPresetParameters(options.loop, &options.matcher);
 
   // Names first (controller, options, metrics), then the scene and what depends on it; all of it
   // before the output folder is made or a matcher runs.

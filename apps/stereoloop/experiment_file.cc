@@ -246,6 +246,22 @@ void ParseScenes(const Reader& r, const YAML::Node& node, Experiment* e) {
   }
 }
 
+// Why matcher `m` with the fixed parameters `set` cannot run (an unknown name, a value outside
+// its domain), or empty.
+std::string ConfigureError(const ExperimentMatcher& m, const std::vector<std::string>& set) {
+  MatcherOptions options;
+  options.matcher = m.name;
+  options.config = m.config;
+  options.set = set;
+  try {
+    const ConfiguredMatcher configured = ConfigureMatcher(options);
+    CheckDomains(configured.matcher->Spec(), configured.parameters);
+  } catch (const Error& error) {
+    return error.what();
+  }
+  return "";
+}
+
 void ParseMatchers(const Reader& r, const YAML::Node& node, Experiment* e) {
   const fs::path file_dir = fs::absolute(r.file()).parent_path();
   const auto items = Items(r, node, "matchers");
@@ -266,33 +282,16 @@ void ParseMatchers(const Reader& r, const YAML::Node& node, Experiment* e) {
       m.name = r.String(items[i], m.key);
     }
     if (m.label.empty()) m.label = m.name;
-    MatcherOptions options;
-    options.matcher = m.name;
-    options.config = m.config;
-    options.set = m.set;
-    try {
-      const ConfiguredMatcher configured = ConfigureMatcher(options);
-      CheckDomains(configured.matcher->Spec(), configured.parameters);
-    } catch (const Error& error) {
-      r.Fail(m.key, error.what());
-    }
+    const std::string why = ConfigureError(m, m.set);
+    if (!why.empty()) r.Fail(m.key, why);
     e->matchers.push_back(m);
   }
   // Every scene's `set` must suit every matcher (names and domains).
   for (const auto& scene : e->scenes) {
     if (scene.set.empty()) continue;
     for (const auto& m : e->matchers) {
-      MatcherOptions options;
-      options.matcher = m.name;
-      options.config = m.config;
-      options.set = m.set;
-      options.set.insert(options.set.end(), scene.set.begin(), scene.set.end());
-      try {
-        const ConfiguredMatcher configured = ConfigureMatcher(options);
-        CheckDomains(configured.matcher->Spec(), configured.parameters);
-      } catch (const Error& error) {
-        r.Fail(scene.key + ".set", std::string("with matcher '") + m.label + "': " + error.what());
-      }
+      const std::string why = ConfigureError(m, JobSet(m, scene));
+      if (!why.empty()) r.Fail(scene.key + ".set", "with matcher '" + m.label + "': " + why);
     }
   }
 }
@@ -421,6 +420,12 @@ void CheckGroundTruthMetric(const Reader& r, const std::string& key, const std::
 }
 
 }  // namespace
+
+std::vector<std::string> JobSet(const ExperimentMatcher& m, const ExperimentScene& scene) {
+  std::vector<std::string> set = m.set;
+  set.insert(set.end(), scene.set.begin(), scene.set.end());
+  return set;
+}
 
 fs::path DataRoot() {
   const char* env = std::getenv("STEREOLOOP_DATA");

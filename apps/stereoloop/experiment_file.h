@@ -83,6 +83,10 @@ struct Experiment {
 // checks the file against the registries. Throws UsageError "FILE: KEY: reason".
 Experiment ParseExperimentFile(const std::filesystem::path& path);
 
+// The fixed parameters of matcher `m` in the jobs on `scene`: the matcher's `set`, then the
+// scene's (a later assignment wins).
+std::vector<std::string> JobSet(const ExperimentMatcher& m, const ExperimentScene& scene);
+
 // The folder dataset scenes are resolved against: $STEREOLOOP_DATA, else empty.
 std::filesystem::path DataRoot();
 

@@ -9,13 +9,10 @@ namespace stereoloop::cli {
 
 namespace {
 
-// The matcher as a job runs it on `scene`: the scene's `set` after the matcher's (a later
-// assignment wins), so a scene's disparity range applies to every matcher.
+// The matcher as a job runs it on `scene` (its fixed parameters: JobSet).
 Json MatcherInputs(const ExperimentMatcher& m, const ExperimentScene& scene) {
   Json config = m.config.empty() ? Json(nullptr) : Json(m.config);
-  std::vector<std::string> set = m.set;
-  set.insert(set.end(), scene.set.begin(), scene.set.end());
-  return {{"label", m.label}, {"name", m.name}, {"set", set}, {"config", config}};
+  return {{"label", m.label}, {"name", m.name}, {"set", JobSet(m, scene)}, {"config", config}};
 }
 
 Json SceneInputs(const ExperimentScene& s) {

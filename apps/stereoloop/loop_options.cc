@@ -119,6 +119,10 @@ const Preset* UseRecommendedPreset(const std::string& matcher, LoopOptions* opti
   return preset;
 }
 
+void ApplyPresetParameters(const LoopOptions& options, MatcherOptions* matcher) {
+  if (!options.preset.empty()) matcher->preset_set = FindPreset(options.preset).set;
+}
+
 LoopRequest PrepareLoop(const LoopOptions& options, LoopOptions::Mode mode) {
   const Preset* preset = options.preset.empty() ? nullptr : &FindPreset(options.preset);
   LoopRequest request;

@@ -95,6 +95,11 @@ struct LoopRequest {
 // (presets.h) and returns it; else, or when there is none for the matcher, returns null.
 const Preset* UseRecommendedPreset(const std::string& matcher, LoopOptions* options);
 
+// The fixed parameters of the preset in effect (Preset::set) into matcher->preset_set, where
+// ConfigureMatcher applies them under --config and --set; nothing without a preset. NotFound for
+// an unknown preset name.
+void ApplyPresetParameters(const LoopOptions& options, MatcherOptions* matcher);
+
 // Applies the preset and defaults, creates the controller (NotFound listing the known ones) and
 // sets its options (InvalidArgument for an unknown key or bad value), parses the objective
 // (NotFound for an unknown metric). In kTrack mode, a controller without an online mode is an

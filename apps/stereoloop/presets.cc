@@ -2,6 +2,7 @@
 
 #include "cli_common.h"
 #include "stereoloop/error.h"
+#include "stereoloop/objective.h"
 
 namespace stereoloop::cli {
 
@@ -24,10 +25,10 @@ const std::vector<Preset>& Presets() {
        "tune's defaults for matchers without a recommended preset, and track's: es on "
        "uniquenessRatio minimising the p8 entropy subject to voxel-count >= half the count at "
        "the start point",
-       {"uniquenessRatio"},
+       {kDefaultActuator},
        "",
        {},
-       "es",
+       kDefaultController,
        {},
        {},
        {}},
