@@ -59,6 +59,22 @@ if(STEREOLOOP_SANITIZE)
   endif()
 endif()
 
+# libFuzzer build (scripts/fuzz): clang only; every target gets coverage instrumentation and
+# ASan + UBSan, the fuzz driver links libFuzzer (fuzz/CMakeLists.txt).
+option(STEREOLOOP_FUZZ "Build the libFuzzer driver stereoloop_fuzz (needs clang)" OFF)
+if(STEREOLOOP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STEREOLOOP_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++, or run scripts/fuzz")
+  endif()
+  if(STEREOLOOP_SANITIZE)
+    message(FATAL_ERROR "STEREOLOOP_FUZZ already enables ASan + UBSan; leave STEREOLOOP_SANITIZE empty")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Output binaries next to each other so the CLI and the tests find plugin modules predictably.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
@@ -66,6 +82,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 add_subdirectory(libcore)
 add_subdirectory(plugins)
 add_subdirectory(apps/stereoloop)
+add_subdirectory(fuzz)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt")
   add_subdirectory(python)
 endif()

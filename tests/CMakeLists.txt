@@ -11,7 +11,7 @@ add_executable(stereoloop_tests ${STEREOLOOP_TEST_SOURCES} test_main.cc test_uti
 target_include_directories(stereoloop_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/libcore/src)
 target_link_libraries(stereoloop_tests PRIVATE
-  stereoloop::plugins OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d
+  stereoloop_fuzz_targets stereoloop::plugins OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d
   nlohmann_json::nlohmann_json yaml-cpp TBB::tbb GTest::gtest GTest::gmock)
 target_compile_definitions(stereoloop_tests PRIVATE
   STEREOLOOP_DEFAULT_DATA_DIR="${STEREOLOOP_DATA_DIR}"

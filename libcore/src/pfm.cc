@@ -17,6 +17,8 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <system_error>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include "stereoloop/error.h"
@@ -44,9 +46,9 @@ struct PfmHeader {
   std::size_t data_offset = 0;
 };
 
-PfmHeader ParseHeader(const std::vector<char>& bytes, const fs::path& path) {
+PfmHeader ParseHeader(std::string_view bytes, const std::string& what) {
   const auto bad = [&](const std::string& why) {
-    return IoError("cannot read PFM '" + path.string() + "': " + why);
+    return IoError("cannot read PFM '" + what + "': " + why);
   };
   if (bytes.size() < 3 || bytes[0] != 'P' || (bytes[1] != 'f' && bytes[1] != 'F')) {
     throw bad("not a PFM file (it must start with \"Pf\" or \"PF\")");
@@ -110,22 +112,31 @@ cv::Mat ReadPfm(const fs::path& path) {
   if (ec) throw IoError("cannot read '" + path.string() + "': " + ec.message());
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot read '" + path.string() + "': cannot open it");
-  std::vector<char> bytes(static_cast<std::size_t>(file_size));
+  std::string bytes(static_cast<std::size_t>(file_size), '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (static_cast<std::uintmax_t>(in.gcount()) != file_size) {
     throw IoError("cannot read '" + path.string() + "': read error");
   }
+  return DecodePfm(bytes, path.string());
+}
 
-  const PfmHeader header = ParseHeader(bytes, path);
+cv::Mat DecodePfm(std::string_view bytes, const std::string& what) {
+  const PfmHeader header = ParseHeader(bytes, what);
   const std::uint64_t count = header.width * header.height * header.channels;  // <= 3·2^40.
   const std::uint64_t needed = count * sizeof(float);
   const std::uint64_t available = bytes.size() - header.data_offset;
   if (needed > available) {
-    throw IoError("cannot read PFM '" + path.string() + "': the header says " +
+    throw IoError("cannot read PFM '" + what + "': the header says " +
                   std::to_string(header.width) + "x" + std::to_string(header.height) + "x" +
                   std::to_string(header.channels) + " floats (" + std::to_string(needed) +
                   " bytes) but only " + std::to_string(available) +
                   " bytes follow it; the file is truncated or its header is wrong");
+  }
+  // cv::Mat indexes with int: a side this large passes the size check only for a file of
+  // gigabytes, but must not wrap around either.
+  if (header.width * header.channels > static_cast<std::uint64_t>(INT32_MAX / sizeof(float))) {
+    throw IoError("cannot read PFM '" + what + "': rows of " + std::to_string(header.width) +
+                  " pixels are too wide");
   }
 
   const int rows = static_cast<int>(header.height);
@@ -149,10 +160,9 @@ cv::Mat ReadPfm(const fs::path& path) {
   return image;
 }
 
-void WritePfm(const fs::path& path, const cv::Mat& image) {
+std::string EncodePfm(const cv::Mat& image) {
   if (image.empty() || (image.type() != CV_32FC1 && image.type() != CV_32FC3)) {
-    throw InvalidArgument("cannot write PFM '" + path.string() +
-                          "': the image must be a non-empty CV_32FC1 (or CV_32FC3)");
+    throw InvalidArgument("cannot encode PFM: the image must be a non-empty CV_32FC1 (or CV_32FC3)");
   }
   cv::Mat data;  // Not a header of `image`: the conversion must not write into the caller's.
   if (image.channels() == 3) {
@@ -160,23 +170,30 @@ void WritePfm(const fs::path& path, const cv::Mat& image) {
   } else {
     data = image;
   }
+  std::string bytes = std::string(data.channels() == 3 ? "PF" : "Pf") + "\n" +
+                      std::to_string(data.cols) + " " + std::to_string(data.rows) + "\n-1\n";
+  const std::size_t row_floats = static_cast<std::size_t>(data.cols) * data.channels();
+  std::vector<std::uint32_t> row(row_floats);
+  for (int r = data.rows - 1; r >= 0; --r) {
+    std::memcpy(row.data(), data.ptr<float>(r), row_floats * sizeof(float));
+    if constexpr (std::endian::native != std::endian::little) {
+      for (auto& v : row) v = ByteSwap(v);
+    }
+    bytes.append(reinterpret_cast<const char*>(row.data()), row_floats * sizeof(float));
+  }
+  return bytes;
+}
+
+void WritePfm(const fs::path& path, const cv::Mat& image) {
+  if (image.empty() || (image.type() != CV_32FC1 && image.type() != CV_32FC3)) {
+    throw InvalidArgument("cannot write PFM '" + path.string() +
+                          "': the image must be a non-empty CV_32FC1 (or CV_32FC3)");
+  }
+  const std::string bytes = EncodePfm(image);
   WriteAtomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw IoError("cannot write '" + path.string() + "': cannot open a file there");
-    const std::string header = std::string(data.channels() == 3 ? "PF" : "Pf") + "\n" +
-                               std::to_string(data.cols) + " " + std::to_string(data.rows) +
-                               "\n-1\n";
-    out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    const std::size_t row_floats = static_cast<std::size_t>(data.cols) * data.channels();
-    std::vector<std::uint32_t> row(row_floats);
-    for (int r = data.rows - 1; r >= 0; --r) {
-      std::memcpy(row.data(), data.ptr<float>(r), row_floats * sizeof(float));
-      if constexpr (std::endian::native != std::endian::little) {
-        for (auto& v : row) v = ByteSwap(v);
-      }
-      out.write(reinterpret_cast<const char*>(row.data()),
-                static_cast<std::streamsize>(row_floats * sizeof(float)));
-    }
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     out.flush();
     if (!out) throw IoError("cannot write '" + path.string() + "' (disk full?)");
   });

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -33,6 +34,11 @@ cv::Mat ReadUnchanged(const std::filesystem::path& path);
 // IoError for a malformed, truncated or lying file (sizes are checked against the file size
 // before anything is allocated).
 cv::Mat ReadPfm(const std::filesystem::path& path);
+// The same from the bytes of a file held in memory; `what` names it in messages.
+cv::Mat DecodePfm(std::string_view bytes, const std::string& what);
+// The bytes WritePfm writes: little-endian "Pf" ("PF"), scale -1. Throws InvalidArgument for
+// another type or an empty image.
+std::string EncodePfm(const cv::Mat& image);
 // Writes CV_32FC1 (or CV_32FC3, BGR) as little-endian "Pf" ("PF") with scale -1, atomically.
 void WritePfm(const std::filesystem::path& path, const cv::Mat& image);
 
