@@ -45,6 +45,13 @@ std::map<std::string, std::string> KeyValues(const std::string& text) {
   return result;
 }
 
+// Largest image side a calibration may state [px]; far above any camera, it keeps the
+// conversion to int in range.
+constexpr double kMaxImageSide = 1 << 20;
+
+// A size field: a whole number of pixels in 1..kMaxImageSide (KITTI writes them as floats).
+bool IsWholePixelCount(double x) { return x >= 1.0 && x <= kMaxImageSide && x == std::floor(x); }
+
 bool HasLineStarting(const std::string& text, const std::string& prefix) {
   std::istringstream in(text);
   std::string line;
@@ -98,6 +105,12 @@ Calibration ParseMiddEval3Calib(const std::string& text, const std::string& what
   }
   const auto width = number("width");
   const auto height = number("height");
+  for (const auto& [key, value] : {std::pair{"width", width}, std::pair{"height", height}}) {
+    if (value && !IsWholePixelCount(*value)) {
+      throw bad(std::string("'") + key + "=" + kv.at(key) + "' is not a whole number of pixels in 1.." +
+                std::to_string(static_cast<int>(kMaxImageSide)));
+    }
+  }
   if (width && height) {
     calib.image_size = cv::Size(static_cast<int>(*width), static_cast<int>(*height));
   }
@@ -112,7 +125,7 @@ Calibration ReadMiddEval3Calib(const fs::path& path) {
   return ParseMiddEval3Calib(ReadTextFile(path), path.string());
 }
 
-KittiProjections ParseKittiProjections(const std::string& text) {
+KittiProjections ParseKittiProjections(const std::string& text, const std::string& what) {
   KittiProjections result;
   std::istringstream in(text);
   std::string line;
@@ -127,6 +140,11 @@ KittiProjections ParseKittiProjections(const std::string& text) {
       for (int i = 0; i < 12; ++i) p.val[i] = v[i];
       result.matrices[key] = p;
     } else if (v.size() == 2 && key.rfind("S_rect_", 0) == 0) {
+      if (!IsWholePixelCount(v[0]) || !IsWholePixelCount(v[1])) {
+        throw IoError("calibration '" + what + "': " + key + " must be a width and a height in " +
+                      "whole pixels (1.." + std::to_string(static_cast<int>(kMaxImageSide)) +
+                      "), e.g. 'S_rect_02: 1.242000e+03 3.750000e+02'");
+      }
       result.sizes[key] = cv::Size(static_cast<int>(v[0]), static_cast<int>(v[1]));
     }
   }
@@ -161,7 +179,7 @@ Camera CameraFromProjections(const cv::Matx34d& left, const cv::Matx34d& right,
 }
 
 Calibration ParseKittiCalib(const std::string& text, KittiPair pair, const std::string& what) {
-  const KittiProjections p = ParseKittiProjections(text);
+  const KittiProjections p = ParseKittiProjections(text, what);
   const bool grey = pair == KittiPair::kGrey;
   // 2012 names first, then 2015's.
   const std::vector<std::pair<std::string, std::string>> candidates =
@@ -200,7 +218,7 @@ Calibration ReadCalibrationFile(const fs::path& path, KittiPair preferred) {
   if (HasLineStarting(text, "cam0=") || HasLineStarting(text, "cam0 =")) {
     return ParseMiddEval3Calib(text, path.string());
   }
-  const KittiProjections p = ParseKittiProjections(text);
+  const KittiProjections p = ParseKittiProjections(text, path.string());
   const auto has = [&](const char* a, const char* b) {
     return (p.matrices.count(a) != 0) || (p.matrices.count(b) != 0);
   };

@@ -35,7 +35,8 @@ struct KittiProjections {
   std::map<std::string, cv::Matx34d> matrices;
   std::map<std::string, cv::Size> sizes;  // "S_rect_02" -> 1242x375 (2015 files only).
 };
-KittiProjections ParseKittiProjections(const std::string& text);
+// A size line that is not two whole pixel counts throws IoError naming `what`.
+KittiProjections ParseKittiProjections(const std::string& text, const std::string& what);
 
 // The rectified camera of a left/right pair of projection matrices P = K [I | t]. The optical
 // centre's x offset is tx = (P[0][3] - cx·P[2][3]) / f for each view (KITTI's P2 and P3 carry a
