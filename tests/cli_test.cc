@@ -396,7 +396,9 @@ TEST(CliSweepTest, PlotIsOptionalAndItsAbsenceOnlyWarns) {
   EXPECT_THAT(r.output, HasSubstr("/nonexistent/python3"));
   EXPECT_TRUE(fs::is_regular_file(out / "a" / "sweep.csv"));
   EXPECT_FALSE(fs::exists(out / "a" / "sweep.png"));
-  EXPECT_EQ(std::distance(fs::directory_iterator(out / "a"), fs::directory_iterator()), 2);
+  // sweep.csv, sweep.json and the journal of finished points (sweep.journal.jsonl).
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "a"), fs::directory_iterator()), 3);
+  EXPECT_TRUE(fs::is_regular_file(out / "a" / "sweep.journal.jsonl"));
 
   // With the system interpreter the PNG appears, unless matplotlib is missing, which is said.
   const CommandResult r2 = RunCli(args + Quote(out / "b"));

@@ -15,11 +15,13 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "csv.h"
+#include "evaluation_journal.h"
 #include "json_output.h"
 #include "matcher_options.h"
 #include "metric_selection.h"
 #include "plot.h"
 #include "progress.h"
+#include "run_fingerprint.h"
 #include "scene_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
@@ -46,6 +48,8 @@ struct SweepOptions {
   int threads = 0;
   // --no-plot: skip sweep.png.
   bool no_plot = false;
+  // --fresh: ignore (and replace) the journal of an earlier run in --out.
+  bool fresh = false;
 
   bool IsValid(std::string* error) const {
     if (!scene.IsValid(error) || !matcher.IsValid(error)) return false;
@@ -107,6 +111,44 @@ PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet
   return result;
 }
 
+// The journal of finished points: sweep.journal.jsonl in the output folder.
+constexpr const char* kJournalFile = "sweep.journal.jsonl";
+
+EvaluationJournal::Json PointRecord(long index, const std::vector<double>& point,
+                                    const PointResult& r) {
+  EvaluationJournal::Json values = EvaluationJournal::Json::array();
+  for (const MetricValue& v : r.values) values.push_back(MetricValueToJournal(v));
+  EvaluationJournal::Json coordinates = EvaluationJournal::Json::array();
+  for (double v : point) coordinates.push_back(EvaluationJournal::Number(v));
+  return {{"index", index},
+          {"point", coordinates},
+          {"status", r.status},
+          {"values", values},
+          {"seconds", r.seconds}};
+}
+
+// A journal record of `grid` with `metric_count` metrics back as a result; false (and nothing
+// set) when it is not one: another index range, point or metric count.
+bool ReadPointRecord(const EvaluationJournal::Json& record, const SweepGrid& grid,
+                     std::size_t metric_count, long* index, PointResult* result) {
+  const long i = record.at("index").get<long>();
+  if (i < 0 || i >= grid.size()) return false;
+  const std::vector<double> point = grid.Point(i);
+  const auto& coordinates = record.at("point");
+  if (coordinates.size() != point.size()) return false;
+  for (std::size_t k = 0; k < point.size(); ++k) {
+    if (EvaluationJournal::ToDouble(coordinates[k]) != point[k]) return false;
+  }
+  PointResult r;
+  for (const auto& v : record.at("values")) r.values.push_back(MetricValueFromJournal(v));
+  if (!r.values.empty() && r.values.size() != metric_count) return false;
+  r.status = record.at("status").get<std::string>();
+  r.seconds = record.at("seconds").get<double>();
+  *index = i;
+  *result = std::move(r);
+  return true;
+}
+
 bool Better(Direction direction, double a, double b) {
   return direction == Direction::kMaximize ? a > b : a < b;
 }
@@ -118,7 +160,9 @@ int RunSweep(int argc, char** argv) {
   CLI::App app{"Evaluate metrics over the grid of all --actuator values (cartesian product), in "
                "parallel. Writes into --out: sweep.csv (one row per point, in grid order), "
                "sweep.json (inputs and the best point per metric) and sweep.png (each metric "
-               "against the first actuator; needs python3 with matplotlib).",
+               "against the first actuator; needs python3 with matplotlib). Each finished point is "
+               "appended to sweep.journal.jsonl: a rerun of the same command after a kill "
+               "evaluates only the points missing there.",
                "stereoloop sweep"};
   options.scene.AddFlags(&app);
   options.matcher.AddFlags(&app);
@@ -132,6 +176,8 @@ int RunSweep(int argc, char** argv) {
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_option("--threads", options.threads, "Worker threads (default 0: all cores)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw sweep.png");
+  app.add_flag("--fresh", options.fresh,
+               "Start over: ignore the sweep.journal.jsonl an earlier run left in --out");
   ParseArguments(app, argc, argv);
   std::string error;
   RequireValid(options.IsValid(&error), error);
@@ -170,30 +216,88 @@ int RunSweep(int argc, char** argv) {
   }
   std::cout << "= " << grid.size() << " points on " << threads << " thread(s)\n" << std::flush;
 
-  // ---- evaluation -------------------------------------------------------------------------
+  // ---- the journal: points finished by an earlier run of the same sweep -------------------
+  // Everything that determines the results (not --threads, --out or --no-plot).
+  Json metric_names = Json::array();
+  for (const auto& m : metrics) metric_names.push_back(m.name);
+  Json grid_json = Json::array();
+  for (const auto& axis : grid.axes()) {
+    Json values = Json::array();
+    for (double v : axis.values) values.push_back(EvaluationJournal::Number(v));
+    grid_json.push_back({{"name", axis.name}, {"values", values}});
+  }
+  const Json run = {{"scene", SceneFingerprintJson(options.scene, scene)},
+                    {"matcher", configured.name},
+                    {"parameters", ParametersJson(spec, configured.parameters)},
+                    {"grid", grid_json},
+                    {"metrics", metric_names}};
   std::vector<PointResult> results(static_cast<std::size_t>(grid.size()));
+  std::vector<char> done(static_cast<std::size_t>(grid.size()), 0);
+  const auto read_record = [&](const EvaluationJournal::Json& record, long* index,
+                               PointResult* result) {
+    return ReadPointRecord(record, grid, metrics.size(), index, result);
+  };
+  if (options.fresh) {
+    std::error_code ignored;
+    fs::remove(out_dir / kJournalFile, ignored);
+  }
+  EvaluationJournal journal(out_dir / kJournalFile, "sweep", run,
+                            [&](const EvaluationJournal::Json& record) {
+                              long index = 0;
+                              PointResult r;
+                              return read_record(record, &index, &r);
+                            });
+  if (!journal.note().empty()) std::cerr << "note: " << journal.note() << "\n";
+  if (journal.start() != EvaluationJournal::Start::kResumed) {
+    // A new journal: a sweep.json left in the folder is another run's (or predates the journal).
+    std::error_code ignored;
+    fs::remove(out_dir / "sweep.json", ignored);
+  }
+  long resumed = 0;
+  for (const auto& record : journal.records()) {
+    long index = 0;
+    PointResult r;
+    read_record(record, &index, &r);
+    if (!done[static_cast<std::size_t>(index)]) ++resumed;
+    done[static_cast<std::size_t>(index)] = 1;
+    results[static_cast<std::size_t>(index)] = std::move(r);
+  }
+  std::vector<long> todo;
+  for (long i = 0; i < grid.size(); ++i) {
+    if (!done[static_cast<std::size_t>(i)]) todo.push_back(i);
+  }
+  if (resumed > 0) {
+    std::cout << "resumed:  " << resumed << " of " << grid.size() << " points from "
+              << journal.path().string() << "; evaluating the other " << todo.size() << "\n"
+              << std::flush;
+  }
+
+  // ---- evaluation -------------------------------------------------------------------------
   const auto start = std::chrono::steady_clock::now();
-  {
+  if (!todo.empty()) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(threads));
     const Matcher& prototype = *configured.matcher;
     tbb::enumerable_thread_specific<Worker> workers(
         [&] { return Worker{prototype.Clone(), CloneMetrics(metrics)}; });
-    Progress progress("sweep", grid.size());
-    tbb::parallel_for(tbb::blocked_range<long>(0, grid.size(), 1),
-                      [&](const tbb::blocked_range<long>& range) {
-                        Worker& worker = workers.local();
-                        for (long i = range.begin(); i != range.end(); ++i) {
-                          ParameterSet params = configured.parameters;
-                          const std::vector<double> point = grid.Point(i);
-                          for (std::size_t k = 0; k < point.size(); ++k) {
-                            params[grid.axes()[k].name] = point[k];
-                          }
-                          results[static_cast<std::size_t>(i)] =
-                              EvaluatePoint(worker, scene, params);
-                          progress.Advance();
-                        }
-                      });
+    Progress progress("sweep", static_cast<long>(todo.size()));
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, todo.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          Worker& worker = workers.local();
+          for (std::size_t t = range.begin(); t != range.end(); ++t) {
+            const long i = todo[t];
+            ParameterSet params = configured.parameters;
+            const std::vector<double> point = grid.Point(i);
+            for (std::size_t k = 0; k < point.size(); ++k) {
+              params[grid.axes()[k].name] = point[k];
+            }
+            PointResult& r = results[static_cast<std::size_t>(i)];
+            r = EvaluatePoint(worker, scene, params);
+            journal.Append(PointRecord(i, point, r));  // Serialised inside.
+            progress.Advance();
+          }
+        });
     progress.Finish();
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -233,8 +337,10 @@ int RunSweep(int argc, char** argv) {
                          {"values", values}});
   }
   Json best = Json::object();
-  std::cout << "done:     " << grid.size() << " points in " << FormatDuration(wall) << " ("
-            << failed << " failed)\nbest:\n";
+  std::cout << "done:     " << grid.size() << " points"
+            << (resumed > 0 ? " (" + std::to_string(todo.size()) + " evaluated by this run)"
+                            : std::string())
+            << " in " << FormatDuration(wall) << " (" << failed << " failed)\nbest:\n";
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     long best_index = -1;
     for (long i = 0; i < grid.size(); ++i) {

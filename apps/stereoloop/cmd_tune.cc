@@ -13,9 +13,11 @@
 #include "matcher_options.h"
 #include "metric_selection.h"
 #include "parameter_config.h"
+#include "plant_journal.h"
 #include "plot.h"
 #include "progress.h"
 #include "ros2_yaml.h"
+#include "run_fingerprint.h"
 #include "scene_options.h"
 #include "stereoloop/config.h"
 #include "stereoloop/error.h"
@@ -36,6 +38,8 @@ struct TuneOptions {
   std::string out;
   // --no-plot: skip convergence.png.
   bool no_plot = false;
+  // --fresh: ignore (and replace) the journal of an earlier run in --out.
+  bool fresh = false;
 
   bool IsValid(std::string* error) const {
     if (!scene.IsValid(error) || !matcher.IsValid(error) || !loop.IsValid(error)) return false;
@@ -76,6 +80,9 @@ std::string TraceCsv(const MatcherPlant& plant) {
   }
   return csv;
 }
+
+// The journal of measurements: tune.journal.jsonl in the output folder.
+constexpr const char* kJournalFile = "tune.journal.jsonl";
 
 std::string Number(double v) {
   char buf[32];
@@ -133,13 +140,17 @@ int RunTune(int argc, char** argv) {
       "parameters to minimise the objective on one scene. Writes into --out: "
       "result.json, trace.csv, convergence.png, best_config.yaml (the whole run at the best "
       "parameters; read it back with --config), best_opencv.yaml, best_ros2.yaml and the "
-      "files of 'stereoloop match' at the best parameters.",
+      "files of 'stereoloop match' at the best parameters. Every measurement is appended to "
+      "tune.journal.jsonl as it finishes: a rerun of the same command after a kill replays "
+      "those and measures only the rest.",
       "stereoloop tune"};
   options.scene.AddFlags(&app);
   options.matcher.AddFlags(&app);
   options.loop.AddFlags(&app, LoopOptions::Mode::kTune);
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw convergence.png");
+  app.add_flag("--fresh", options.fresh,
+               "Start over: ignore the tune.journal.jsonl an earlier run left in --out");
   ParseArguments(app, argc, argv);
   std::string matcher_name = options.matcher.matcher;
   if (!options.matcher.config.empty()) {
@@ -203,6 +214,39 @@ int RunTune(int argc, char** argv) {
             << ", seed " << options.loop.seed << "\n"
             << std::flush;
 
+  // ---- the journal: measurements of an earlier, killed run of the same settings ---------------
+  // Everything that determines the results (not --threads: EvaluateBatch gives the same trace on
+  // any number; not --out or --no-plot).
+  const Json run = {{"scene", SceneFingerprintJson(options.scene, scene)},
+                    {"matcher", configured.name},
+                    {"parameters", ParametersJson(spec, configured.parameters)},
+                    {"loop", LoopJson(loop, spec)},
+                    {"max_evaluations", budget.max_evaluations},
+                    {"time_limit_seconds", budget.time_limit_seconds},
+                    {"seed", options.loop.seed}};
+  const fs::path journal_path = out_dir / kJournalFile;
+  if (options.fresh) {
+    std::error_code ignored;
+    fs::remove(journal_path, ignored);
+  }
+  PlantJournal journal(journal_path, "tune", run);
+  if (!journal.journal().note().empty()) std::cerr << "note: " << journal.journal().note() << "\n";
+  if (journal.journal().start() != EvaluationJournal::Start::kResumed) {
+    // A new journal: a result.json left in the folder is another run's (or predates journals).
+    std::error_code ignored;
+    fs::remove(out_dir / "result.json", ignored);
+  }
+  if (journal.recorded() > 0) {
+    std::cout << "resume:     " << journal.recorded() << " measurements recorded by an earlier run ("
+              << journal_path.string() << ") are replayed, not measured again\n";
+    if (budget.time_limit_seconds > 0) {
+      std::cerr << "note: --time-limit " << Number(budget.time_limit_seconds)
+                << " s: replayed measurements take no time, so the resumed run may evaluate "
+                   "more points than the killed one would have; it is not an exact replay\n";
+    }
+  }
+  plant.set_measurement_store(&journal);
+
   // ---- the loop -----------------------------------------------------------------------------
   MinimizeOptions minimize;
   minimize.seed = options.loop.seed;
@@ -216,6 +260,12 @@ int RunTune(int argc, char** argv) {
   Summary summary = loop.controller->Minimize(plant, minimize);
   progress.Advance(plant.evaluations() - shown);
   progress.Finish();
+  plant.set_measurement_store(nullptr);
+  if (journal.replayed() > 0) {
+    std::cout << "resumed:    " << journal.replayed() << " of " << plant.evaluations()
+              << " measurements replayed from the journal, " << journal.measured()
+              << " measured now\n";
+  }
   if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
     throw Error("controller '" + loop.controller_name + "' ended with " +
                 ToString(summary.termination) + ": " +

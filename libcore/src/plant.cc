@@ -85,6 +85,17 @@ Evaluation Plant::Record(Evaluation e) {
   return trace_.back();
 }
 
+Plant::Measurement Plant::MeasureOrReplay(const std::vector<double>& snapped,
+                                          double* seconds) const {
+  Measurement m;
+  if (store_ != nullptr && store_->Find(frame_, snapped, &m, seconds)) return m;
+  const auto t0 = std::chrono::steady_clock::now();
+  m = Measure(snapped);
+  *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (store_ != nullptr) store_->Record(frame_, snapped, m, *seconds);
+  return m;
+}
+
 Evaluation Plant::Evaluate(const std::vector<double>& x) {
   CheckPoint(x);
   std::vector<double> snapped = Snap(x);
@@ -99,10 +110,8 @@ Evaluation Plant::Evaluate(const std::vector<double>& x) {
     throw BudgetExhausted("plant budget spent: " + std::to_string(evaluations_) + " of " +
                           std::to_string(budget_.max_evaluations) + " evaluations");
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  Measurement m = Measure(snapped);
   Evaluation e;
-  e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Measurement m = MeasureOrReplay(snapped, &e.seconds);
   e.actuators = ActuatorValues(snapped);
   e.x = std::move(snapped);
   e.metrics = std::move(m.metrics);
@@ -147,9 +156,7 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
   std::vector<double> seconds(todo.size(), 0.0);
   auto run = [&] {
     tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      measured[i] = Measure(slots[static_cast<std::size_t>(todo[i])].snapped);
-      seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      measured[i] = MeasureOrReplay(slots[static_cast<std::size_t>(todo[i])].snapped, &seconds[i]);
     });
   };
   if (budget_.threads > 0) {

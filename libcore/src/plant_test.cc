@@ -1,6 +1,11 @@
 #include "stereoloop/plant.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
+#include <utility>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -78,6 +83,102 @@ TEST(FunctionPlantTest, BatchEqualsSerial) {
   }
   EXPECT_EQ(serial.evaluations(), batch.evaluations());
   EXPECT_EQ(batch.best()->index, serial.best()->index);
+}
+
+// A store backed by a map, as a checkpoint journal would be (keyed by frame and point).
+class MapStore : public MeasurementStore {
+ public:
+  bool Find(int frame, const std::vector<double>& snapped, PlantMeasurement* m,
+            double* seconds) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = recorded_.find({frame, snapped});
+    if (it == recorded_.end()) return false;
+    *m = it->second.first;
+    *seconds = it->second.second;
+    ++found_;
+    return true;
+  }
+  void Record(int frame, const std::vector<double>& snapped, const PlantMeasurement& m,
+              double seconds) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    recorded_[{frame, snapped}] = {m, seconds};
+  }
+  // Keeps the first `n` recorded points only (a run killed after n measurements).
+  void KeepFirst(const std::vector<Evaluation>& trace, std::size_t n) {
+    std::map<std::pair<int, std::vector<double>>, std::pair<PlantMeasurement, double>> kept;
+    for (const Evaluation& e : trace) {
+      if (kept.size() == n) break;
+      if (!e.cached) kept[{e.frame, e.x}] = recorded_.at({e.frame, e.x});
+    }
+    recorded_ = std::move(kept);
+  }
+  std::size_t size() const { return recorded_.size(); }
+  int found() const { return found_; }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::pair<int, std::vector<double>>, std::pair<PlantMeasurement, double>> recorded_;
+  int found_ = 0;
+};
+
+// A plant served the first measurements of an earlier run from a store measures only the rest,
+// and its trace, budget count and best equal the uninterrupted run's: a replayed point counts as
+// a measurement, not as a memo hit. Serial and batch evaluation alike.
+TEST(FunctionPlantTest, StoreReplaysRecordedMeasurementsExactly) {
+  std::vector<std::vector<double>> xs;
+  for (int i = 0; i < 40; ++i) xs.push_back({(i % 7) / 6.0, (i % 5) / 4.0});
+  for (const bool batch : {false, true}) {
+    SCOPED_TRACE(batch ? "EvaluateBatch" : "Evaluate");
+    const auto run = [&](FunctionPlant& plant) {
+      if (batch) {
+        plant.EvaluateBatch(xs);
+        return;
+      }
+      for (const auto& x : xs) {
+        if (plant.Exhausted()) break;
+        plant.Evaluate(x);
+      }
+    };
+    MapStore store;
+    FunctionPlant first = Bowl(25);
+    first.set_measurement_store(&store);
+    run(first);
+    ASSERT_EQ(store.size(), 25u);
+    EXPECT_EQ(store.found(), 0);
+
+    store.KeepFirst(first.trace(), 10);
+    std::vector<std::vector<double>> kept;
+    for (const Evaluation& e : first.trace()) {
+      if (!e.cached && kept.size() < 10) kept.push_back(e.x);
+    }
+    int measured = 0;
+    FunctionPlant resumed(
+        {{"a", -10, 10, 1.0, 0}, {"b", -10, 10, 1.0, 0}},
+        [&](const std::vector<double>& v) {
+          ++measured;
+          return std::pow(v[0] - 3, 2) + std::pow(v[1] + 2, 2);
+        },
+        PlantBudget{25, 0.0, 0});
+    resumed.set_measurement_store(&store);
+    run(resumed);
+    EXPECT_EQ(store.found(), 10);
+    EXPECT_EQ(measured, 15);
+    EXPECT_EQ(store.size(), 25u);
+    ASSERT_EQ(resumed.trace().size(), first.trace().size());
+    for (std::size_t i = 0; i < first.trace().size(); ++i) {
+      const Evaluation& a = first.trace()[i];
+      const Evaluation& b = resumed.trace()[i];
+      EXPECT_EQ(a.x, b.x) << i;
+      EXPECT_EQ(a.cost.value, b.cost.value) << i;
+      EXPECT_EQ(a.cached, b.cached) << i;
+      // Replayed measurements keep the recorded time; memo hits have none.
+      if (a.cached || std::count(kept.begin(), kept.end(), a.x) > 0) {
+        EXPECT_EQ(a.seconds, b.seconds) << i;
+      }
+    }
+    EXPECT_EQ(resumed.evaluations(), first.evaluations());
+    EXPECT_EQ(resumed.best()->index, first.best()->index);
+  }
 }
 
 TEST(FunctionPlantTest, NonFiniteCostsBecomeTheDegenerateCost) {

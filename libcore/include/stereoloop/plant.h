@@ -40,6 +40,30 @@ class BudgetExhausted : public Error {
   using Error::Error;
 };
 
+// What measuring one snapped point gives: the metrics and the objective's cost of them.
+struct PlantMeasurement {
+  std::map<std::string, MetricValue> metrics;
+  Objective::Cost cost;
+};
+
+// Where a plant's measurements are kept besides its memo, e.g. a checkpoint journal that lets a
+// killed run resume. Before measuring a new point the plant asks Find: a point found there is not
+// measured but served from the store, and is otherwise treated exactly like a measurement (counted
+// against the budget, traced with cached = 0 and the recorded seconds, memoised), so that a
+// deterministic controller takes the same path as in the run that recorded it. Every point the
+// plant does measure is handed to Record. EvaluateBatch calls both from several threads at once:
+// implementations must be thread-safe.
+class MeasurementStore {
+ public:
+  virtual ~MeasurementStore() = default;
+  // The measurement recorded for `snapped` on `frame` and its measuring time [s]; false if none.
+  virtual bool Find(int frame, const std::vector<double>& snapped, PlantMeasurement* measurement,
+                    double* seconds) = 0;
+  // A new measurement of `snapped` on `frame`, taking `seconds` [s].
+  virtual void Record(int frame, const std::vector<double>& snapped,
+                      const PlantMeasurement& measurement, double seconds) = 0;
+};
+
 // Budgets shared by every plant.
 struct PlantBudget {
   int max_evaluations = 200;        // Measurements allowed (memo hits are free), >= 1.
@@ -93,11 +117,12 @@ class Plant {
   void BeginFrame(int frame);
   int frame() const { return frame_; }
 
+  // Serves and records measurements through `store` (see MeasurementStore; null = none, the
+  // default). Not owned; must outlive the plant's evaluations.
+  void set_measurement_store(MeasurementStore* store) { store_ = store; }
+
  protected:
-  struct Measurement {
-    std::map<std::string, MetricValue> metrics;
-    Objective::Cost cost;
-  };
+  using Measurement = PlantMeasurement;
   // Measures one snapped point. Must be safe to call from several threads at once (EvaluateBatch).
   virtual Measurement Measure(const std::vector<double>& snapped) const = 0;
 
@@ -105,6 +130,8 @@ class Plant {
   std::string MemoKey(const std::vector<double>& snapped) const;
   void CheckPoint(const std::vector<double>& x) const;
   Evaluation Record(Evaluation e);
+  // Measure(snapped), or the store's recorded measurement; `seconds` is the measuring time.
+  Measurement MeasureOrReplay(const std::vector<double>& snapped, double* seconds) const;
 
   PlantBudget budget_;
   std::map<std::string, int> memo_;  // Snapped point -> trace index.
@@ -113,6 +140,7 @@ class Plant {
   int frame_ = 0;
   int best_index_ = -1;
   std::chrono::steady_clock::time_point start_;
+  MeasurementStore* store_ = nullptr;
 };
 
 // An analytic plant: cost(values) over actuators with a box and a lattice step each (0 = real).

@@ -1,0 +1,234 @@
+// End-to-end tests of resuming `stereoloop sweep` and `stereoloop tune` from their journals
+// (sweep.journal.jsonl, tune.journal.jsonl): a run killed with SIGKILL twice at different points,
+// then rerun to the end, evaluates only what the killed runs had not finished and writes the same
+// results as an uninterrupted run (timing fields aside). Also: another run's journal in the
+// folder is not reused, and --fresh starts over.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include "loop_cli_test_util.h"
+#include "test_util.h"
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+namespace stereoloop::testing {
+namespace {
+
+// Records in a journal: its complete lines but the header (a torn last line has no newline).
+int JournalRecords(const fs::path& journal) {
+  if (!fs::exists(journal)) return 0;
+  const std::string text = ReadAll(journal);
+  return std::max(0, static_cast<int>(std::count(text.begin(), text.end(), '\n')) - 1);
+}
+
+// Starts `stereoloop ARGS` in the background, waits until `journal` holds `after` records, then
+// SIGKILLs it and waits until it is gone. False if the run ended before the kill.
+bool RunAndKill(const std::string& args, const fs::path& journal, int after) {
+  const CommandResult started = Run("'" + CliPath().string() + "' " + args +
+                                    " > /dev/null 2>&1 & echo $!");
+  const std::string pid = started.output.substr(0, started.output.find('\n'));
+  EXPECT_FALSE(pid.empty());
+  if (pid.empty()) return false;
+  const auto alive = [&] { return Run("kill -0 " + pid + " 2>/dev/null").exit_code == 0; };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (JournalRecords(journal) < after && std::chrono::steady_clock::now() < deadline &&
+         alive()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const bool killed = Run("kill -9 " + pid + " 2>/dev/null").exit_code == 0;
+  while (alive()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return killed;
+}
+
+// ---- sweep ------------------------------------------------------------------------------------
+
+// 31 x 9 = 279 points of BM on a 320x240 synthetic pair, every applicable metric, on two threads
+// (so the journal is appended from two TBB workers at once): about 2 s uninterrupted.
+const std::string kSweep =
+    "sweep --scene synthetic:width=320,height=240,seed=4 --matcher opencv-bm "
+    "--set numDisparities=32 --actuator uniquenessRatio=0:30 --actuator blockSize=5:21 "
+    "--threads 2 --no-plot";
+constexpr int kSweepPoints = 31 * 9;
+
+nlohmann::json SweepJsonWithoutTiming(const fs::path& dir) {
+  nlohmann::json j = ReadJson(dir / "sweep.json");
+  j.erase("seconds");
+  return j;
+}
+
+TEST(SweepResumeTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
+  const fs::path dir = MakeTempDir("sweep-resume");
+  const fs::path reference = dir / "reference";
+  const CommandResult a = RunCli(kSweep + " --out " + Quote(reference));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  EXPECT_THAT(a.output, Not(HasSubstr("resumed:")));
+  ASSERT_EQ(JournalRecords(reference / "sweep.journal.jsonl"), kSweepPoints);
+
+  const fs::path out = dir / "out";
+  const fs::path journal = out / "sweep.journal.jsonl";
+  int killed = 0;
+  for (const int after : {kSweepPoints / 8, kSweepPoints / 2}) {
+    killed += RunAndKill(kSweep + " --out " + Quote(out), journal, after);
+    // sweep.csv and sweep.json are written by a finished run only.
+    EXPECT_FALSE(fs::exists(out / "sweep.json")) << "after " << after;
+    EXPECT_FALSE(fs::exists(out / "sweep.csv")) << "after " << after;
+  }
+  EXPECT_EQ(killed, 2) << "a run ended before its kill: the sweep is too fast for the test";
+  const int kept = JournalRecords(journal);
+  EXPECT_GE(kept, kSweepPoints / 2);
+  EXPECT_LT(kept, kSweepPoints);
+
+  const CommandResult r = RunCli(kSweep + " --out " + Quote(out));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("resumed:  " + std::to_string(kept) + " of " +
+                                  std::to_string(kSweepPoints) + " points"));
+  // One record per point: the rerun evaluated only the points the killed runs had not finished.
+  EXPECT_EQ(JournalRecords(journal), kSweepPoints);
+  EXPECT_EQ(ReadAll(out / "sweep.csv"), ReadAll(reference / "sweep.csv"));
+  EXPECT_EQ(SweepJsonWithoutTiming(out), SweepJsonWithoutTiming(reference));
+
+  // A rerun of the finished sweep evaluates nothing and writes the same files.
+  const CommandResult again = RunCli(kSweep + " --out " + Quote(out));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_THAT(again.output, HasSubstr("resumed:  " + std::to_string(kSweepPoints) + " of " +
+                                      std::to_string(kSweepPoints) + " points"));
+  EXPECT_EQ(JournalRecords(journal), kSweepPoints);
+  EXPECT_EQ(ReadAll(out / "sweep.csv"), ReadAll(reference / "sweep.csv"));
+}
+
+TEST(SweepResumeTest, AnotherRunsJournalIsReplacedAndFreshStartsOver) {
+  const fs::path out = MakeTempDir("sweep-other");
+  const std::string base =
+      "sweep --scene synthetic:width=160,height=120 --matcher opencv-bm --set numDisparities=32 "
+      "--metric density --no-plot --out " + Quote(out);
+  ASSERT_EQ(RunCli(base + " --actuator uniquenessRatio=0:30:10").exit_code, 0);
+  EXPECT_EQ(JournalRecords(out / "sweep.journal.jsonl"), 4);
+  // Another grid: the journal and the sweep.json of the first run are not reused.
+  const CommandResult r = RunCli(base + " --actuator uniquenessRatio=0:20:10");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("belongs to another run"));
+  EXPECT_THAT(r.output, Not(HasSubstr("resumed:")));
+  EXPECT_EQ(JournalRecords(out / "sweep.journal.jsonl"), 3);
+  EXPECT_EQ(ReadJson(out / "sweep.json")["points"], 3);
+  // --fresh ignores a journal of this very run.
+  const CommandResult f = RunCli(base + " --actuator uniquenessRatio=0:20:10 --fresh");
+  ASSERT_EQ(f.exit_code, 0) << f.output;
+  EXPECT_THAT(f.output, Not(HasSubstr("resumed:")));
+  EXPECT_THAT(f.output, Not(HasSubstr("another run")));
+  EXPECT_EQ(JournalRecords(out / "sweep.journal.jsonl"), 3);
+}
+
+// ---- tune -------------------------------------------------------------------------------------
+
+struct TuneCase {
+  const char* name;
+  std::string args;
+};
+
+// trace.csv without the seconds column (a replayed measurement keeps the killed run's time).
+CsvTable TraceWithoutTiming(const fs::path& dir) {
+  CsvTable t = ReadCsvTable(dir / "trace.csv");
+  for (auto& row : t.rows) row.erase("seconds");
+  return t;
+}
+
+nlohmann::json ResultWithoutTiming(const fs::path& dir) {
+  nlohmann::json j = ReadJson(dir / "result.json");
+  j.erase("wall_seconds");
+  return j;
+}
+
+class TuneResumeTest : public ::testing::TestWithParam<TuneCase> {};
+
+TEST_P(TuneResumeTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
+  const std::string tune = GetParam().args + " --no-plot";
+  const fs::path dir = MakeTempDir(std::string("tune-resume-") + GetParam().name);
+  const fs::path reference = dir / "reference";
+  const CommandResult a = RunCli(tune + " --out " + Quote(reference));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const int measured = ReadJson(reference / "result.json")["evaluations"].get<int>();
+  ASSERT_GE(measured, 40);
+  ASSERT_EQ(JournalRecords(reference / "tune.journal.jsonl"), measured);
+
+  const fs::path out = dir / "out";
+  const fs::path journal = out / "tune.journal.jsonl";
+  int killed = 0;
+  for (const int after : {measured / 8, measured / 2}) {
+    killed += RunAndKill(tune + " --out " + Quote(out), journal, after);
+    EXPECT_FALSE(fs::exists(out / "result.json")) << "after " << after;  // A finished run's.
+  }
+  EXPECT_EQ(killed, 2) << "a run ended before its kill: the tune is too fast for the test";
+  const int kept = JournalRecords(journal);
+  EXPECT_GE(kept, measured / 2);
+  EXPECT_LT(kept, measured);
+
+  const CommandResult r = RunCli(tune + " --out " + Quote(out));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("resumed:    " + std::to_string(kept) + " of " +
+                                  std::to_string(measured) + " measurements replayed"));
+  EXPECT_THAT(r.output, HasSubstr(std::to_string(measured - kept) + " measured now"));
+  EXPECT_EQ(JournalRecords(journal), measured);
+  EXPECT_EQ(ResultWithoutTiming(out), ResultWithoutTiming(reference));
+  const CsvTable trace = TraceWithoutTiming(out);
+  const CsvTable expected = TraceWithoutTiming(reference);
+  EXPECT_EQ(trace.header, expected.header);
+  ASSERT_EQ(trace.rows.size(), expected.rows.size());
+  for (std::size_t i = 0; i < trace.rows.size(); ++i) {
+    EXPECT_EQ(trace.rows[i], expected.rows[i]) << "trace row " << i;
+  }
+  EXPECT_EQ(ReadAll(out / "best_config.yaml"), ReadAll(reference / "best_config.yaml"));
+  EXPECT_EQ(ReadAll(out / "best_opencv.yaml"), ReadAll(reference / "best_opencv.yaml"));
+}
+
+// Serial evaluations (es moves one point at a time) and parallel batches (the sweep controller
+// evaluates each refinement level with EvaluateBatch on two threads; its journal lines come in
+// the order the workers finish). BM on a 480x360 synthetic pair: a few ms per measurement.
+INSTANTIATE_TEST_SUITE_P(
+    Controllers, TuneResumeTest,
+    ::testing::Values(
+        TuneCase{"es",
+                 "tune --scene synthetic:width=480,height=360,seed=3 --matcher opencv-bm "
+                 "--set numDisparities=48 --actuator uniquenessRatio=0:40 "
+                 "--actuator blockSize=5:25 --objective outlier-fraction+lr-consistency "
+                 "--controller es --budget 80"},
+        TuneCase{"sweep",
+                 "tune --scene synthetic:width=480,height=360,seed=3 --matcher opencv-bm "
+                 "--set numDisparities=48 --actuator uniquenessRatio=0:40 "
+                 "--actuator blockSize=5:25 --objective outlier-fraction+lr-consistency "
+                 "--controller sweep --option refine=2 --budget 500 --threads 2"}),
+    [](const ::testing::TestParamInfo<TuneCase>& info) { return std::string(info.param.name); });
+
+TEST(TuneJournalTest, AnotherRunsJournalIsReplacedAndFreshStartsOver) {
+  const fs::path out = MakeTempDir("tune-other");
+  const std::string base =
+      "tune --scene synthetic:width=160,height=120 --matcher opencv-bm --set numDisparities=32 "
+      "--objective outlier-fraction --controller es --budget 6 --no-plot --out " + Quote(out);
+  ASSERT_EQ(RunCli(base + " --seed 1").exit_code, 0);
+  const int first = JournalRecords(out / "tune.journal.jsonl");
+  EXPECT_EQ(first, ReadJson(out / "result.json")["evaluations"].get<int>());
+  // Another seed is another run: nothing replayed.
+  const CommandResult r = RunCli(base + " --seed 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("belongs to another run"));
+  EXPECT_THAT(r.output, Not(HasSubstr("replayed")));
+  EXPECT_EQ(ReadJson(out / "result.json")["seed"], 2);
+  // The same run again replays everything; with --fresh it measures everything.
+  const CommandResult same = RunCli(base + " --seed 2");
+  ASSERT_EQ(same.exit_code, 0) << same.output;
+  EXPECT_THAT(same.output, HasSubstr(", 0 measured now"));
+  const CommandResult fresh = RunCli(base + " --seed 2 --fresh");
+  ASSERT_EQ(fresh.exit_code, 0) << fresh.output;
+  EXPECT_THAT(fresh.output, Not(HasSubstr("replayed")));
+  EXPECT_EQ(JournalRecords(out / "tune.journal.jsonl"),
+            ReadJson(out / "result.json")["evaluations"].get<int>());
+}
+
+}  // namespace
+}  // namespace stereoloop::testing
