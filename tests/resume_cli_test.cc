@@ -6,8 +6,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <signal.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <string>
 #include <thread>
 
@@ -29,33 +32,37 @@ int JournalRecords(const fs::path& journal) {
 }
 
 // Starts `stereoloop ARGS` in the background, waits until `journal` holds `after` records, then
-// SIGKILLs it and waits until it is gone. False if the run ended before the kill.
+// SIGKILLs it and waits until it is gone. False if the run ended before the kill. The polling
+// uses kill(2) and a small file read, not a shell per check, to leave the CPU to the run.
 bool RunAndKill(const std::string& args, const fs::path& journal, int after) {
   const CommandResult started = Run("'" + CliPath().string() + "' " + args +
                                     " > /dev/null 2>&1 & echo $!");
-  const std::string pid = started.output.substr(0, started.output.find('\n'));
-  EXPECT_FALSE(pid.empty());
-  if (pid.empty()) return false;
-  const auto alive = [&] { return Run("kill -0 " + pid + " 2>/dev/null").exit_code == 0; };
+  const pid_t pid = static_cast<pid_t>(std::atoi(started.output.c_str()));
+  EXPECT_GT(pid, 0) << started.output;
+  if (pid <= 0) return false;
+  // The run is the shell's orphan, reaped by init: kill(pid, 0) fails once it has exited.
+  const auto alive = [&] { return ::kill(pid, 0) == 0; };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (JournalRecords(journal) < after && std::chrono::steady_clock::now() < deadline &&
          alive()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::this_thread::sleep_for(std::chrono::milliseconds(3));
   }
-  const bool killed = Run("kill -9 " + pid + " 2>/dev/null").exit_code == 0;
+  const bool killed = ::kill(pid, SIGKILL) == 0;
   while (alive()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return killed;
 }
 
 // ---- sweep ------------------------------------------------------------------------------------
 
-// 31 x 9 = 279 points of BM on a 320x240 synthetic pair, every applicable metric, on two threads
-// (so the journal is appended from two TBB workers at once): about 2 s uninterrupted.
+// 31 x 4 = 124 points of BM on a 240x180 synthetic pair, five metrics (GT, GT-free, the voxel
+// count), on two threads (so the journal is appended from two TBB workers at once): about 2 s
+// uninterrupted on a loaded 2-core machine.
 const std::string kSweep =
-    "sweep --scene synthetic:width=320,height=240,seed=4 --matcher opencv-bm "
-    "--set numDisparities=32 --actuator uniquenessRatio=0:30 --actuator blockSize=5:21 "
-    "--threads 2 --no-plot";
-constexpr int kSweepPoints = 31 * 9;
+    "sweep --scene synthetic:width=240,height=180,seed=4 --matcher opencv-bm "
+    "--set numDisparities=32 --actuator uniquenessRatio=0:30 --actuator blockSize=5:11 "
+    "--metric gt-bad-2 --metric p8-entropy --metric density --metric photometric-error "
+    "--metric voxel-count --threads 2 --no-plot";
+constexpr int kSweepPoints = 31 * 4;
 
 nlohmann::json SweepJsonWithoutTiming(const fs::path& dir) {
   nlohmann::json j = ReadJson(dir / "sweep.json");
@@ -189,19 +196,20 @@ TEST_P(TuneResumeTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
 
 // Serial evaluations (es moves one point at a time) and parallel batches (the sweep controller
 // evaluates each refinement level with EvaluateBatch on two threads; its journal lines come in
-// the order the workers finish). BM on a 480x360 synthetic pair: a few ms per measurement.
+// the order the workers finish). BM on a 320x240 synthetic pair: about 15 ms per measurement, so
+// about 60 (es) and 90 (sweep) measurements take 1 to 2 s uninterrupted.
 INSTANTIATE_TEST_SUITE_P(
     Controllers, TuneResumeTest,
     ::testing::Values(
         TuneCase{"es",
-                 "tune --scene synthetic:width=480,height=360,seed=3 --matcher opencv-bm "
-                 "--set numDisparities=48 --actuator uniquenessRatio=0:40 "
+                 "tune --scene synthetic:width=320,height=240,seed=3 --matcher opencv-bm "
+                 "--set numDisparities=32 --actuator uniquenessRatio=0:40 "
                  "--actuator blockSize=5:25 --objective outlier-fraction+lr-consistency "
-                 "--controller es --budget 80"},
+                 "--controller es --budget 60"},
         TuneCase{"sweep",
-                 "tune --scene synthetic:width=480,height=360,seed=3 --matcher opencv-bm "
-                 "--set numDisparities=48 --actuator uniquenessRatio=0:40 "
-                 "--actuator blockSize=5:25 --objective outlier-fraction+lr-consistency "
+                 "tune --scene synthetic:width=320,height=240,seed=3 --matcher opencv-bm "
+                 "--set numDisparities=32 --actuator uniquenessRatio=0:30 "
+                 "--actuator blockSize=5:21 --objective outlier-fraction+lr-consistency "
                  "--controller sweep --option refine=2 --budget 500 --threads 2"}),
     [](const ::testing::TestParamInfo<TuneCase>& info) { return std::string(info.param.name); });
 
