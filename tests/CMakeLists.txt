@@ -5,8 +5,11 @@ include(GoogleTest)
 file(GLOB STEREOLOOP_TEST_SOURCES CONFIGURE_DEPENDS
      "${PROJECT_SOURCE_DIR}/libcore/src/*_test.cc"
      "${PROJECT_SOURCE_DIR}/plugins/*/*_test.cc"
+     "${PROJECT_SOURCE_DIR}/apps/stereoloop/*_test.cc"
      "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
 
+# The CLI's own code comes with stereoloop_cli_lib (through the fuzz targets), so its unit tests
+# (apps/stereoloop/*_test.cc) link here too.
 add_executable(stereoloop_tests ${STEREOLOOP_TEST_SOURCES} test_main.cc test_util.cc)
 target_include_directories(stereoloop_tests PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/libcore/src)
