@@ -150,6 +150,13 @@ bool IsSceneSourceSpec(const std::string& spec) {
          SceneRegistry::Instance().Has(name);
 }
 
+// A folder that exists. A name the file system cannot look up (too long, a loop of links) is not
+// one, rather than an exception that would reach the user without the file and key.
+bool IsFolder(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
 bool HasGlob(const std::string& text) { return text.find_first_of("*?[") != std::string::npos; }
 
 // The folders a path or glob names: tried against the experiment file's folder, then the data
@@ -170,11 +177,11 @@ std::vector<std::pair<fs::path, fs::path>> ResolveFolders(const std::string& tex
       glob_t g{};
       if (::glob(pattern.c_str(), 0, nullptr, &g) == 0) {
         for (std::size_t i = 0; i < g.gl_pathc; ++i) {
-          if (fs::is_directory(g.gl_pathv[i])) out.emplace_back(g.gl_pathv[i], root);
+          if (IsFolder(g.gl_pathv[i])) out.emplace_back(g.gl_pathv[i], root);
         }
       }
       ::globfree(&g);
-    } else if (fs::is_directory(pattern)) {
+    } else if (IsFolder(pattern)) {
       out.emplace_back(pattern, root);
     }
     if (!out.empty()) break;
@@ -434,7 +441,8 @@ fs::path DataRoot() {
 
 Experiment ParseExperimentFile(const fs::path& path) {
   const Reader r(path);
-  if (!fs::is_regular_file(path)) r.Fail("", "no such file");
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) r.Fail("", "no such file");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path.string());
