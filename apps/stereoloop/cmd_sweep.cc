@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -25,6 +26,7 @@
 #include "stereoloop/io.h"
 #include "stereoloop/observation.h"
 #include "sweep_grid.h"
+#include "sweep_results.h"
 
 namespace fs = std::filesystem;
 
@@ -66,10 +68,10 @@ struct SweepOptions {
   }
 };
 
+// One point's outcome, until SweepResults stores it compactly.
 struct PointResult {
   std::vector<MetricValue> values;  // One per metric; empty when the point failed.
   std::string status;               // "ok", "undefined: ..." or "error: ...".
-  double seconds = 0.0;             // Matcher and metric time.
 };
 
 // What each worker thread owns: its matcher (not re-entrant) and metric instances.
@@ -80,7 +82,6 @@ struct Worker {
 
 PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet& params) {
   PointResult result;
-  const auto start = std::chrono::steady_clock::now();
   std::string why;
   if (!worker.matcher->Spec().Validate(params, scene.pair.size(), &why)) {
     result.status = "error: " + why;
@@ -103,7 +104,6 @@ PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet
     result.values.clear();
     result.status = std::string("error: ") + e.what();
   }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
@@ -171,7 +171,9 @@ int RunSweep(int argc, char** argv) {
   std::cout << "= " << grid.size() << " points on " << threads << " thread(s)\n" << std::flush;
 
   // ---- evaluation -------------------------------------------------------------------------
-  std::vector<PointResult> results(static_cast<std::size_t>(grid.size()));
+  // Per point only numbers and a status index are kept (the disparity and the observation die
+  // with the evaluation), so memory grows by about 8 bytes per metric and point.
+  SweepResults results(grid.size(), metrics.size());
   const auto start = std::chrono::steady_clock::now();
   {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
@@ -189,8 +191,8 @@ int RunSweep(int argc, char** argv) {
                           for (std::size_t k = 0; k < point.size(); ++k) {
                             params[grid.axes()[k].name] = point[k];
                           }
-                          results[static_cast<std::size_t>(i)] =
-                              EvaluatePoint(worker, scene, params);
+                          const PointResult r = EvaluatePoint(worker, scene, params);
+                          results.Set(i, r.values, r.status);
                           progress.Advance();
                         }
                       });
@@ -203,22 +205,28 @@ int RunSweep(int argc, char** argv) {
   for (const auto& axis : grid.axes()) header.push_back(axis.name);
   for (const auto& m : metrics) header.push_back(m.name);
   header.push_back("status");
-  std::string csv = CsvRow(header);
   long failed = 0;
-  for (long i = 0; i < grid.size(); ++i) {
-    const PointResult& r = results[static_cast<std::size_t>(i)];
+  // Streamed row by row into the temporary file: the table is never held as one string.
+  const fs::path csv_path = out_dir / "sweep.csv";
+  WriteAtomically(csv_path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw IoError("cannot write '" + csv_path.string() + "': cannot open a file there");
+    out << CsvRow(header);
     std::vector<std::string> row;
-    for (double v : grid.Point(i)) row.push_back(FormatNumber(v));
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
-      // Undefined and non-finite values are empty cells; "status" says why.
-      const bool have = k < r.values.size() && NonNumberReason(r.values[k]).empty();
-      row.push_back(have ? FormatNumber(r.values[k].value) : "");
+    for (long i = 0; i < grid.size(); ++i) {
+      row.clear();
+      for (double v : grid.Point(i)) row.push_back(FormatNumber(v));
+      for (std::size_t k = 0; k < metrics.size(); ++k) {
+        // Undefined and non-finite values are empty cells; "status" says why.
+        row.push_back(results.has_value(i, k) ? FormatNumber(results.value(i, k)) : "");
+      }
+      row.push_back(results.status(i));
+      if (results.failed(i)) ++failed;
+      out << CsvRow(row);
     }
-    row.push_back(r.status);
-    if (r.status.rfind("error", 0) == 0) ++failed;
-    csv += CsvRow(row);
-  }
-  WriteTextAtomically(out_dir / "sweep.csv", csv);
+    out.flush();
+    if (!out) throw IoError("cannot write '" + csv_path.string() + "' (disk full?)");
+  });
 
   // ---- sweep.json -------------------------------------------------------------------------
   Json actuators = Json::array();
@@ -238,11 +246,9 @@ int RunSweep(int argc, char** argv) {
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     long best_index = -1;
     for (long i = 0; i < grid.size(); ++i) {
-      const PointResult& r = results[static_cast<std::size_t>(i)];
-      if (k >= r.values.size() || !NonNumberReason(r.values[k]).empty()) continue;
-      if (best_index < 0 ||
-          Better(metrics[k].info.direction, r.values[k].value,
-                 results[static_cast<std::size_t>(best_index)].values[k].value)) {
+      if (!results.has_value(i, k)) continue;
+      if (best_index < 0 || Better(metrics[k].info.direction, results.value(i, k),
+                                   results.value(best_index, k))) {
         best_index = i;
       }
     }
@@ -259,7 +265,7 @@ int RunSweep(int argc, char** argv) {
       at[p.name] = ParameterValueJson(p, point[a]);
       where += (where.empty() ? "" : " ") + p.name + "=" + p.Format(point[a]);
     }
-    const double value = results[static_cast<std::size_t>(best_index)].values[k].value;
+    const double value = results.value(best_index, k);
     best[metrics[k].name] = {{"value", value},
                              {"direction", DirectionName(metrics[k].info.direction)},
                              {"row", best_index + 1},
@@ -296,7 +302,7 @@ int RunSweep(int argc, char** argv) {
   std::string wrote = "sweep.csv,sweep.json";
   if (!options.no_plot) {
     SweepPlotRequest plot;
-    plot.csv = out_dir / "sweep.csv";
+    plot.csv = csv_path;
     plot.png = out_dir / "sweep.png";
     plot.actuator_count = static_cast<int>(grid.axes().size());
     for (const auto& m : metrics) plot.metrics.push_back({m.name, m.info.unit, m.info.direction});

@@ -2,6 +2,7 @@
 // the result, the trace, a convergence plot, the exports and the match outputs at the best.
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "cli_common.h"
@@ -53,28 +54,34 @@ struct TuneOptions {
   }
 };
 
-// trace.csv: one row per plant call, memo hits included (cached = 1).
-std::string TraceCsv(const MatcherPlant& plant) {
-  std::vector<std::string> header = {"index", "frame"};
-  for (const auto& a : plant.actuators()) header.push_back(a.name);
-  for (const auto& m : plant.metric_names()) header.push_back(m);
-  for (const char* c : {"cost", "feasible", "cached", "seconds", "note"}) header.push_back(c);
-  std::string csv = CsvRow(header);
-  for (const Evaluation& e : plant.trace()) {
-    std::vector<std::string> row = {std::to_string(e.index), std::to_string(e.frame)};
-    for (const auto& a : plant.actuators()) row.push_back(FormatNumber(e.actuators.at(a.name)));
-    for (const auto& m : plant.metric_names()) {
-      const auto it = e.metrics.find(m);
-      row.push_back(it == e.metrics.end() ? "" : MetricCell(it->second));
+// trace.csv: one row per plant call, memo hits included (cached = 1). Streamed row by row into
+// the temporary file of the atomic write: a long run's table is never held as one string.
+void WriteTraceCsv(const fs::path& path, const MatcherPlant& plant) {
+  WriteAtomically(path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw IoError("cannot write '" + path.string() + "': cannot open a file there");
+    std::vector<std::string> row = {"index", "frame"};
+    for (const auto& a : plant.actuators()) row.push_back(a.name);
+    for (const auto& m : plant.metric_names()) row.push_back(m);
+    for (const char* c : {"cost", "feasible", "cached", "seconds", "note"}) row.push_back(c);
+    out << CsvRow(row);
+    for (const Evaluation& e : plant.trace()) {
+      row = {std::to_string(e.index), std::to_string(e.frame)};
+      for (const auto& a : plant.actuators()) row.push_back(FormatNumber(e.actuators.at(a.name)));
+      for (const auto& m : plant.metric_names()) {
+        const auto it = e.metrics.find(m);
+        row.push_back(it == e.metrics.end() ? "" : MetricCell(it->second));
+      }
+      row.push_back(FormatNumber(e.cost.value));
+      row.push_back(e.cost.feasible ? "1" : "0");
+      row.push_back(e.cached ? "1" : "0");
+      row.push_back(FormatNumber(e.seconds));
+      row.push_back(e.cost.note);
+      out << CsvRow(row);
     }
-    row.push_back(FormatNumber(e.cost.value));
-    row.push_back(e.cost.feasible ? "1" : "0");
-    row.push_back(e.cached ? "1" : "0");
-    row.push_back(FormatNumber(e.seconds));
-    row.push_back(e.cost.note);
-    csv += CsvRow(row);
-  }
-  return csv;
+    out.flush();
+    if (!out) throw IoError("cannot write '" + path.string() + "' (disk full?)");
+  });
 }
 
 std::string Number(double v) {
@@ -239,7 +246,7 @@ int RunTune(int argc, char** argv) {
   std::map<std::string, MetricValue> best_metrics = summary.best_metrics;
   if (best_metrics.empty() && plant.best()) best_metrics = plant.best()->metrics;
   std::vector<std::string> written;
-  WriteTextAtomically(out_dir / "trace.csv", TraceCsv(plant));
+  WriteTraceCsv(out_dir / "trace.csv", plant);
   written.push_back("trace.csv");
   if (!options.no_plot) {
     ConvergencePlotRequest plot;
