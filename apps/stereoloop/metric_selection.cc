@@ -16,6 +16,11 @@ std::vector<SelectedMetric> SelectMetrics(const std::vector<std::string>& names,
   empty.value = cv::Mat::zeros(pair.size(), CV_32FC1);
   empty.valid = cv::Mat::zeros(pair.size(), CV_8UC1);
   empty.roi = roi;
+  // The probe carries what the matcher's results will carry, so that metrics needing it (the
+  // uniqueness margin of a matcher that keeps its costs) are selected.
+  if (matcher && matcher->ProvidesUniquenessMargin()) {
+    empty.uniqueness_margin = cv::Mat::zeros(pair.size(), CV_32FC1);
+  }
   std::optional<MatchSource> source;
   if (matcher) source = MatchSource{matcher, {}};
   const Observation probe(pair, std::move(empty), horopter, source);

@@ -35,6 +35,8 @@ class FastBm final : public Matcher {
   Disparity Compute(const StereoPair& pair, const ParameterSet& params) override;
   // A fresh instance sharing this one's stage cache (thread-safe), with zeroed stats.
   std::unique_ptr<Matcher> Clone() const override;
+  // Every decision path shares stage 2's margin map into the Disparity.
+  bool ProvidesUniquenessMargin() const override { return true; }
   // The same files and parameters as opencv-bm: the maps are identical.
   bool WriteOpenCvYaml(const ParameterSet& params,
                        const std::filesystem::path& path) const override;

@@ -55,6 +55,11 @@ class Matcher {
     (void)params;
     return {};
   }
+
+  // True when Compute fills Disparity::uniqueness_margin (the matcher keeps its costs), so that
+  // callers choosing metrics before any run (`match`, `sweep`: "every applicable metric") can
+  // tell whether uniqueness-margin applies.
+  virtual bool ProvidesUniquenessMargin() const { return false; }
 };
 
 }  // namespace stereoloop
