@@ -78,8 +78,8 @@ const std::vector<SceneCase>& Scenes() {
     for (int y = 0; y < kHeight; ++y) gradient.row(y).setTo(40 + 3 * y);
     s.push_back({"gradient", gradient, gradient.clone(), std::nullopt, true});
     const auto [left, right] = TexturedPair({kWidth, kHeight}, 4);
-    s.push_back({"outside-horopter", left, right, Horopter::FromPixels(kFarDminPx, kFarDmaxPx),
-                 false});
+    s.push_back(
+        {"outside-horopter", left, right, Horopter::FromPixels(kFarDminPx, kFarDmaxPx), false});
     return s;
   }();
   return scenes;
@@ -250,7 +250,7 @@ TEST(DegenerateSceneTest, EveryControllerEndsWithFiniteCosts) {
   std::cout << "controllers run:" << names << "\n";
 }
 
-// ---- the CLI: match, tune, sweep on the scenes as image files ------------------------------------
+// ---- the CLI: match, tune, sweep on the scenes as image files ----------------------------
 
 struct SceneFiles {
   fs::path dir;
@@ -262,8 +262,8 @@ SceneFiles WriteScene(const SceneCase& scene, const std::string& tag) {
   files.dir = MakeTempDir("degenerate-" + scene.name + "-" + tag);
   cv::imwrite((files.dir / "left.png").string(), scene.left);
   cv::imwrite((files.dir / "right.png").string(), scene.right);
-  files.flags = "--left " + Quote(files.dir / "left.png") + " --right " +
-                Quote(files.dir / "right.png");
+  files.flags =
+      "--left " + Quote(files.dir / "left.png") + " --right " + Quote(files.dir / "right.png");
   if (scene.horopter) {
     files.flags += " --horopter-px " + std::to_string(static_cast<int>(kFarDminPx)) + ":" +
                    std::to_string(static_cast<int>(kFarDmaxPx));
@@ -290,8 +290,8 @@ TEST(DegenerateSceneCliTest, MatchReportsEveryMetricAsANumberOrAReason) {
     const SceneCase textured{"textured", TexturedPair({kWidth, kHeight}, 4).first,
                              TexturedPair({kWidth, kHeight}, 4).second, std::nullopt, false};
     const SceneFiles ref = WriteScene(textured, matcher);
-    const CommandResult r0 = RunCli("match " + ref.flags + " --matcher " + matcher + " " +
-                                    kSearch + " --out " + Quote(ref.dir / "out"));
+    const CommandResult r0 = RunCli("match " + ref.flags + " --matcher " + matcher + " " + kSearch +
+                                    " --out " + Quote(ref.dir / "out"));
     ASSERT_EQ(r0.exit_code, 0) << r0.output;
     const std::set<std::string> expected = MetricNames(ReadJson(ref.dir / "out" / "metrics.json"));
     ASSERT_GE(expected.size(), 8u);
@@ -348,8 +348,8 @@ TEST(DegenerateSceneCliTest, TuneDefaultAndP8LoopsEndWithFiniteCosts) {
       const std::string where = scene.name + " " + loop + ":";
       const SceneFiles files = WriteScene(scene, "tune-" + loop);
       const fs::path out = files.dir / "out";
-      const CommandResult r = RunCli("tune " + files.flags + " --matcher fast-bm " + kSearch +
-                                     " " + flags + " --budget 10 --no-plot --out " + Quote(out));
+      const CommandResult r = RunCli("tune " + files.flags + " --matcher fast-bm " + kSearch + " " +
+                                     flags + " --budget 10 --no-plot --out " + Quote(out));
       ASSERT_EQ(r.exit_code, 0) << where << r.output;
       const std::string result_text = ReadAll(out / "result.json");
       EXPECT_FALSE(MentionsNan(result_text)) << where << result_text;
@@ -443,8 +443,8 @@ TEST(DegenerateSceneCliTest, DisparityRangeWiderThanTheImage) {
   const SceneFiles files = WriteScene(scene, "wide");
   const std::string wide = " --set numDisparities=128 --set blockSize=9";
 
-  const CommandResult m = RunCli("match " + files.flags + " --matcher fast-bm" + wide +
-                                 " --out " + Quote(files.dir / "match"));
+  const CommandResult m = RunCli("match " + files.flags + " --matcher fast-bm" + wide + " --out " +
+                                 Quote(files.dir / "match"));
   EXPECT_EQ(m.exit_code, 1) << m.output;
   EXPECT_THAT(m.output, HasSubstr("numDisparities"));
   EXPECT_THAT(m.output, HasSubstr("width"));
@@ -461,9 +461,11 @@ TEST(DegenerateSceneCliTest, DisparityRangeWiderThanTheImage) {
   }
 
   const fs::path out = files.dir / "sweep";
-  const CommandResult s = RunCli("sweep " + files.flags + " --matcher fast-bm --set blockSize=9 "
+  const CommandResult s = RunCli("sweep " + files.flags +
+                                 " --matcher fast-bm --set blockSize=9 "
                                  "--actuator numDisparities=16:128:16 --threads 1 --no-plot "
-                                 "--out " + Quote(out));
+                                 "--out " +
+                                 Quote(out));
   ASSERT_EQ(s.exit_code, 0) << s.output;
   const CsvTable table = ReadCsvTable(out / "sweep.csv");
   ASSERT_EQ(table.rows.size(), 8u);

@@ -10,15 +10,13 @@ namespace stereoloop::cli {
 SweepResults::SweepResults(long points, std::size_t metrics)
     : points_(points),
       metrics_(metrics),
-      values_(static_cast<std::size_t>(points) * metrics,
-              std::numeric_limits<double>::quiet_NaN()),
+      values_(static_cast<std::size_t>(points) * metrics, std::numeric_limits<double>::quiet_NaN()),
       status_(static_cast<std::size_t>(points), 0),
       statuses_{std::string()} {
   status_index_.emplace(std::string(), 0);
 }
 
-void SweepResults::Set(long i, const std::vector<MetricValue>& values,
-                       const std::string& status) {
+void SweepResults::Set(long i, const std::vector<MetricValue>& values, const std::string& status) {
   double* row = values_.data() + static_cast<std::size_t>(i) * metrics_;
   for (std::size_t k = 0; k < metrics_ && k < values.size(); ++k) {
     // Undefined and non-finite values have no number; the status gives the reason.

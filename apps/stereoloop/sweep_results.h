@@ -40,11 +40,11 @@ class SweepResults {
  private:
   long points_;
   std::size_t metrics_;
-  std::vector<double> values_;          // points x metrics, row-major.
-  std::vector<std::uint32_t> status_;   // Per point, an index into statuses_.
-  std::vector<std::string> statuses_;   // Distinct statuses; [0] = "" (not evaluated).
+  std::vector<double> values_;         // points x metrics, row-major.
+  std::vector<std::uint32_t> status_;  // Per point, an index into statuses_.
+  std::vector<std::string> statuses_;  // Distinct statuses; [0] = "" (not evaluated).
   std::unordered_map<std::string, std::uint32_t> status_index_;
-  std::mutex mutex_;                    // Guards statuses_ and status_index_ while Set runs.
+  std::mutex mutex_;  // Guards statuses_ and status_index_ while Set runs.
 };
 
 }  // namespace stereoloop::cli
