@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <thread>
 
@@ -27,6 +28,7 @@
 #include "stereoloop/io.h"
 #include "stereoloop/observation.h"
 #include "sweep_grid.h"
+#include "sweep_results.h"
 
 namespace fs = std::filesystem;
 
@@ -70,10 +72,10 @@ struct SweepOptions {
   }
 };
 
+// One point's outcome, until SweepResults stores it compactly.
 struct PointResult {
   std::vector<MetricValue> values;  // One per metric; empty when the point failed.
   std::string status;               // "ok", "undefined: ..." or "error: ...".
-  double seconds = 0.0;             // Matcher and metric time.
 };
 
 // What each worker thread owns: its matcher (not re-entrant) and metric instances.
@@ -84,7 +86,6 @@ struct Worker {
 
 PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet& params) {
   PointResult result;
-  const auto start = std::chrono::steady_clock::now();
   std::string why;
   if (!worker.matcher->Spec().Validate(params, scene.pair.size(), &why)) {
     result.status = "error: " + why;
@@ -107,7 +108,6 @@ PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet
     result.values.clear();
     result.status = std::string("error: ") + e.what();
   }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
@@ -123,8 +123,7 @@ EvaluationJournal::Json PointRecord(long index, const std::vector<double>& point
   return {{"index", index},
           {"point", coordinates},
           {"status", r.status},
-          {"values", values},
-          {"seconds", r.seconds}};
+          {"values", values}};
 }
 
 // A journal record of `grid` with `metric_count` metrics back as a result; false (and nothing
@@ -143,7 +142,6 @@ bool ReadPointRecord(const EvaluationJournal::Json& record, const SweepGrid& gri
   for (const auto& v : record.at("values")) r.values.push_back(MetricValueFromJournal(v));
   if (!r.values.empty() && r.values.size() != metric_count) return false;
   r.status = record.at("status").get<std::string>();
-  r.seconds = record.at("seconds").get<double>();
   *index = i;
   *result = std::move(r);
   return true;
@@ -231,7 +229,9 @@ int RunSweep(int argc, char** argv) {
                     {"parameters", ParametersJson(spec, configured.parameters)},
                     {"grid", grid_json},
                     {"metrics", metric_names}};
-  std::vector<PointResult> results(static_cast<std::size_t>(grid.size()));
+  // Per point only numbers and a status index are kept (the disparity and the observation die
+  // with the evaluation), so memory grows by about 8 bytes per metric and point.
+  SweepResults results(grid.size(), metrics.size());
   std::vector<char> done(static_cast<std::size_t>(grid.size()), 0);
   const auto read_record = [&](const EvaluationJournal::Json& record, long* index,
                                PointResult* result) {
@@ -254,13 +254,13 @@ int RunSweep(int argc, char** argv) {
     fs::remove(out_dir / "sweep.json", ignored);
   }
   long resumed = 0;
-  for (const auto& record : journal.records()) {
+  for (const auto& record : journal.TakeRecords()) {
     long index = 0;
     PointResult r;
     read_record(record, &index, &r);
     if (!done[static_cast<std::size_t>(index)]) ++resumed;
     done[static_cast<std::size_t>(index)] = 1;
-    results[static_cast<std::size_t>(index)] = std::move(r);
+    results.Set(index, r.values, r.status);
   }
   std::vector<long> todo;
   for (long i = 0; i < grid.size(); ++i) {
@@ -292,9 +292,9 @@ int RunSweep(int argc, char** argv) {
             for (std::size_t k = 0; k < point.size(); ++k) {
               params[grid.axes()[k].name] = point[k];
             }
-            PointResult& r = results[static_cast<std::size_t>(i)];
-            r = EvaluatePoint(worker, scene, params);
+            const PointResult r = EvaluatePoint(worker, scene, params);
             journal.Append(PointRecord(i, point, r));  // Serialised inside.
+            results.Set(i, r.values, r.status);
             progress.Advance();
           }
         });
@@ -307,22 +307,28 @@ int RunSweep(int argc, char** argv) {
   for (const auto& axis : grid.axes()) header.push_back(axis.name);
   for (const auto& m : metrics) header.push_back(m.name);
   header.push_back("status");
-  std::string csv = CsvRow(header);
   long failed = 0;
-  for (long i = 0; i < grid.size(); ++i) {
-    const PointResult& r = results[static_cast<std::size_t>(i)];
+  // Streamed row by row into the temporary file: the table is never held as one string.
+  const fs::path csv_path = out_dir / "sweep.csv";
+  WriteAtomically(csv_path, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw IoError("cannot write '" + csv_path.string() + "': cannot open a file there");
+    out << CsvRow(header);
     std::vector<std::string> row;
-    for (double v : grid.Point(i)) row.push_back(FormatNumber(v));
-    for (std::size_t k = 0; k < metrics.size(); ++k) {
-      // Undefined and non-finite values are empty cells; "status" says why.
-      const bool have = k < r.values.size() && NonNumberReason(r.values[k]).empty();
-      row.push_back(have ? FormatNumber(r.values[k].value) : "");
+    for (long i = 0; i < grid.size(); ++i) {
+      row.clear();
+      for (double v : grid.Point(i)) row.push_back(FormatNumber(v));
+      for (std::size_t k = 0; k < metrics.size(); ++k) {
+        // Undefined and non-finite values are empty cells; "status" says why.
+        row.push_back(results.has_value(i, k) ? FormatNumber(results.value(i, k)) : "");
+      }
+      row.push_back(results.status(i));
+      if (results.failed(i)) ++failed;
+      out << CsvRow(row);
     }
-    row.push_back(r.status);
-    if (r.status.rfind("error", 0) == 0) ++failed;
-    csv += CsvRow(row);
-  }
-  WriteTextAtomically(out_dir / "sweep.csv", csv);
+    out.flush();
+    if (!out) throw IoError("cannot write '" + csv_path.string() + "' (disk full?)");
+  });
 
   // ---- sweep.json -------------------------------------------------------------------------
   Json actuators = Json::array();
@@ -344,11 +350,9 @@ int RunSweep(int argc, char** argv) {
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     long best_index = -1;
     for (long i = 0; i < grid.size(); ++i) {
-      const PointResult& r = results[static_cast<std::size_t>(i)];
-      if (k >= r.values.size() || !NonNumberReason(r.values[k]).empty()) continue;
-      if (best_index < 0 ||
-          Better(metrics[k].info.direction, r.values[k].value,
-                 results[static_cast<std::size_t>(best_index)].values[k].value)) {
+      if (!results.has_value(i, k)) continue;
+      if (best_index < 0 || Better(metrics[k].info.direction, results.value(i, k),
+                                   results.value(best_index, k))) {
         best_index = i;
       }
     }
@@ -365,7 +369,7 @@ int RunSweep(int argc, char** argv) {
       at[p.name] = ParameterValueJson(p, point[a]);
       where += (where.empty() ? "" : " ") + p.name + "=" + p.Format(point[a]);
     }
-    const double value = results[static_cast<std::size_t>(best_index)].values[k].value;
+    const double value = results.value(best_index, k);
     best[metrics[k].name] = {{"value", value},
                              {"direction", DirectionName(metrics[k].info.direction)},
                              {"row", best_index + 1},
@@ -402,7 +406,7 @@ int RunSweep(int argc, char** argv) {
   std::string wrote = "sweep.csv,sweep.json";
   if (!options.no_plot) {
     SweepPlotRequest plot;
-    plot.csv = out_dir / "sweep.csv";
+    plot.csv = csv_path;
     plot.png = out_dir / "sweep.png";
     plot.actuator_count = static_cast<int>(grid.axes().size());
     for (const auto& m : metrics) plot.metrics.push_back({m.name, m.info.unit, m.info.direction});

@@ -52,6 +52,9 @@ class EvaluationJournal {
   Start start() const { return start_; }
   // The records of the earlier run(s), in the order they were appended (empty unless kResumed).
   const std::vector<Json>& records() const { return records_; }
+  // The same, moved out (records() is empty afterwards): a long run's records need not stay in
+  // memory once the caller has taken what it keeps of them.
+  std::vector<Json> TakeRecords() { return std::move(records_); }
   // Lines dropped on loading: the torn or invalid line and every line after it.
   int dropped_lines() const { return dropped_; }
   // One line for stderr saying what Open did when it is worth saying (a journal replaced, lines
