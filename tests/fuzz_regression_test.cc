@@ -25,13 +25,14 @@ std::string ReadBytes(const fs::path& path) {
   return out.str();
 }
 
-class FuzzTargetTest : public ::testing::TestWithParam<const Target*> {
+// Parameterised by target name (readable in test listings); FindTarget gives the target.
+class FuzzTargetTest : public ::testing::TestWithParam<std::string> {
  protected:
   static void SetUpTestSuite() { Initialize(); }
 };
 
 TEST_P(FuzzTargetTest, SeedsBehaveAsDeclared) {
-  const Target& target = *GetParam();
+  const Target& target = *FindTarget(GetParam());
   const std::vector<Seed> seeds = target.seeds();
   ASSERT_GE(seeds.size(), 3u) << target.name;
   int valid = 0;
@@ -52,7 +53,7 @@ TEST_P(FuzzTargetTest, SeedsBehaveAsDeclared) {
 }
 
 TEST_P(FuzzTargetTest, SavedRegressionInputsAreParsedOrRejectedCleanly) {
-  const Target& target = *GetParam();
+  const Target& target = *FindTarget(GetParam());
   const fs::path folder = RegressionRoot() / target.name;
   if (!fs::is_directory(folder)) return;  // No crash has been found in this target.
   for (const auto& entry : fs::directory_iterator(folder)) {
@@ -61,15 +62,15 @@ TEST_P(FuzzTargetTest, SavedRegressionInputsAreParsedOrRejectedCleanly) {
   }
 }
 
-std::vector<const Target*> AllTargets() {
-  std::vector<const Target*> all;
-  for (const Target& t : Targets()) all.push_back(&t);
+std::vector<std::string> AllTargets() {
+  std::vector<std::string> all;
+  for (const Target& t : Targets()) all.push_back(t.name);
   return all;
 }
 
 INSTANTIATE_TEST_SUITE_P(All, FuzzTargetTest, ::testing::ValuesIn(AllTargets()),
                          [](const auto& info) {
-                           std::string name = info.param->name;
+                           std::string name = info.param;
                            for (char& c : name) {
                              if (c == '-') c = '_';
                            }
