@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "loop_cli_test_util.h"
 #include "test_util.h"
@@ -64,6 +65,23 @@ const std::string kSweep =
     "--metric voxel-count --threads 2 --no-plot";
 constexpr int kSweepPoints = 31 * 4;
 
+// Starts `command` twice and SIGKILLs it, after 1/8 and then 1/2 of `total` journal records
+// exist; checks that each kill landed mid-run and left none of `final_files` (a finished run's
+// records), and returns the records the journal kept: at least half, not all.
+int KillTwice(const std::string& command, const fs::path& journal, int total,
+              const std::vector<fs::path>& final_files) {
+  int killed = 0;
+  for (const int after : {total / 8, total / 2}) {
+    killed += RunAndKill(command, journal, after);
+    for (const auto& f : final_files) EXPECT_FALSE(fs::exists(f)) << f << " after " << after;
+  }
+  EXPECT_EQ(killed, 2) << "a run ended before its kill: the run is too fast for the test";
+  const int kept = JournalRecords(journal);
+  EXPECT_GE(kept, total / 2);
+  EXPECT_LT(kept, total);
+  return kept;
+}
+
 nlohmann::json SweepJsonWithoutTiming(const fs::path& dir) {
   nlohmann::json j = ReadJson(dir / "sweep.json");
   j.erase("seconds");
@@ -80,17 +98,9 @@ TEST(SweepResumeTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
 
   const fs::path out = dir / "out";
   const fs::path journal = out / "sweep.journal.jsonl";
-  int killed = 0;
-  for (const int after : {kSweepPoints / 8, kSweepPoints / 2}) {
-    killed += RunAndKill(kSweep + " --out " + Quote(out), journal, after);
-    // sweep.csv and sweep.json are written by a finished run only.
-    EXPECT_FALSE(fs::exists(out / "sweep.json")) << "after " << after;
-    EXPECT_FALSE(fs::exists(out / "sweep.csv")) << "after " << after;
-  }
-  EXPECT_EQ(killed, 2) << "a run ended before its kill: the sweep is too fast for the test";
-  const int kept = JournalRecords(journal);
-  EXPECT_GE(kept, kSweepPoints / 2);
-  EXPECT_LT(kept, kSweepPoints);
+  // sweep.csv and sweep.json are written by a finished run only.
+  const int kept = KillTwice(kSweep + " --out " + Quote(out), journal, kSweepPoints,
+                             {out / "sweep.json", out / "sweep.csv"});
 
   const CommandResult r = RunCli(kSweep + " --out " + Quote(out));
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -166,15 +176,7 @@ TEST_P(TuneResumeTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
 
   const fs::path out = dir / "out";
   const fs::path journal = out / "tune.journal.jsonl";
-  int killed = 0;
-  for (const int after : {measured / 8, measured / 2}) {
-    killed += RunAndKill(tune + " --out " + Quote(out), journal, after);
-    EXPECT_FALSE(fs::exists(out / "result.json")) << "after " << after;  // A finished run's.
-  }
-  EXPECT_EQ(killed, 2) << "a run ended before its kill: the tune is too fast for the test";
-  const int kept = JournalRecords(journal);
-  EXPECT_GE(kept, measured / 2);
-  EXPECT_LT(kept, measured);
+  const int kept = KillTwice(tune + " --out " + Quote(out), journal, measured, {out / "result.json"});
 
   const CommandResult r = RunCli(tune + " --out " + Quote(out));
   ASSERT_EQ(r.exit_code, 0) << r.output;
