@@ -81,7 +81,14 @@ const fs::path& Inputs() {
   return dir;
 }
 
-std::string In(const std::string& name) { return "'" + (Inputs() / name).string() + "'"; }
+// The input's path in single quotes. (Built by appending: GCC 12 warns, wrongly, about
+// "'" + std::string&& at -O2, -Wrestrict.)
+std::string In(const std::string& name) {
+  std::string quoted = "'";
+  quoted += (Inputs() / name).string();
+  quoted += '\'';
+  return quoted;
+}
 
 struct Case {
   const char* name;
