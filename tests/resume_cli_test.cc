@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -148,6 +149,8 @@ struct TuneCase {
   const char* name;
   std::string args;
 };
+// For test listings: the case's name rather than its bytes.
+void PrintTo(const TuneCase& c, std::ostream* os) { *os << c.name; }
 
 // trace.csv without the seconds column (a replayed measurement keeps the killed run's time).
 CsvTable TraceWithoutTiming(const fs::path& dir) {
