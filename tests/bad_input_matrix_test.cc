@@ -9,6 +9,7 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,8 @@ struct Case {
   int exit_code;        // 1: runtime error, 2: usage error.
   const char* message;  // A piece of the message that names the problem.
 };
+// For test listings: the case's name rather than its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 // Result files that would make a folder look like a finished run.
 const std::vector<const char*> kResults = {
