@@ -25,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hash.h"
 #include "stereoloop/metric.h"
 
 namespace stereoloop::cli {
@@ -89,11 +90,5 @@ class EvaluationJournal {
 // and back (exactly; throws nlohmann::json::exception for a malformed field).
 nlohmann::ordered_json MetricValueToJournal(const MetricValue& value);
 MetricValue MetricValueFromJournal(const nlohmann::ordered_json& json);
-
-// 64-bit FNV-1a (fingerprints of runs and of image content; not a cryptographic hash): the hash
-// of `size` bytes continuing from `hash` (start with kFnv1aOffset), and as 16 hex digits.
-inline constexpr std::uint64_t kFnv1aOffset = 14695981039346656037ull;
-std::uint64_t Fnv1a(const void* bytes, std::size_t size, std::uint64_t hash = kFnv1aOffset);
-std::string Hex64(std::uint64_t value);
 
 }  // namespace stereoloop::cli

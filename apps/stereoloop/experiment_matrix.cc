@@ -1,9 +1,9 @@
 #include "experiment_matrix.h"
 
 #include <cstdint>
-#include <cstdio>
 
 #include "cli_common.h"
+#include "hash.h"
 
 namespace stereoloop::cli {
 
@@ -32,14 +32,11 @@ JobSpec MakeJob(const std::string& kind, Json inputs) {
 }  // namespace
 
 std::string HashText(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  // This start value (the FNV offset basis short of its last digit) is what compare's job ids
+  // and matrix hashes have always been made with; changing it would orphan the records of
+  // existing experiment folders, so it stays.
+  constexpr std::uint64_t kJobIdOffset = 1469598103934665603ull;
+  return Hex64(Fnv1a(text.data(), text.size(), kJobIdOffset));
 }
 
 std::vector<JobSpec> ExpandJobs(const Experiment& e, const std::vector<bool>& has_gt) {

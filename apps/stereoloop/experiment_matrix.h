@@ -35,7 +35,8 @@ Shard ParseShard(const std::string& text);
 // matrix, so that only shards of the same experiment are merged.
 Json MatrixJson(const Experiment& experiment, const std::vector<JobSpec>& jobs);
 
-// 16 hex digits of the 64-bit FNV-1a hash of `text`.
+// 16 hex digits of the 64-bit FNV-1a hash of `text` (hash.h), from the start value compare has
+// always used for job ids and the matrix hash.
 std::string HashText(const std::string& text);
 
 }  // namespace stereoloop::cli
