@@ -269,59 +269,41 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
               const py::object& actuators, const std::string& objective_text,
               const std::vector<std::string>& constraints, const std::string& controller_name,
               const std::map<std::string, std::string>& options, int budget, std::uint64_t seed,
-              double time_limit, int threads, const py::object& horopter) {
+              double time_limit, int threads, const py::object& horopter,
+              const std::string& preset_name) {
   LoadDefaultPluginModules();
   PyScene holder;
   const StereoPair& pair = PairOf(scene, &holder);
   auto matcher = MatcherRegistry::Instance().Create(matcher_name);
   const ParameterSpec& spec = matcher->Spec();
-  const ParameterSet start = spec.Complete(ParametersFromDict(spec, parameters));
-  const std::vector<Actuator> acts = ActuatorsFrom(actuators, spec);
-  auto controller = ControllerRegistry::Instance().Create(controller_name);
-  controller->SetOptions(options);
-  const std::optional<Horopter> band = HoropterFrom(horopter, pair);
-
-  MatcherPlant::Options plant_options;
-  plant_options.budget.max_evaluations = budget;
-  plant_options.budget.time_limit_seconds = time_limit;
-  plant_options.budget.threads = threads;
-  plant_options.horopter = band;
-  std::string why;
-  if (!plant_options.budget.IsValid(&why)) throw InvalidArgument(why);
-  if (pair.ground_truth) {
-    for (const auto& e : MetricRegistry::Instance().Entries()) {
-      if (e.factory()->Info().needs_ground_truth) plant_options.extra_metrics.push_back(e.name);
+  LoopSpec loop_spec;
+  loop_spec.matcher = matcher_name;
+  loop_spec.parameters = ParametersFromDict(spec, parameters);
+  loop_spec.preset = preset_name;
+  if (!actuators.is_none()) {
+    for (const auto& a : ActuatorsFrom(actuators, spec)) {
+      const Parameter& p = spec.Get(a.name);
+      loop_spec.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
     }
   }
-  // The default objective: p8-entropy with voxel-count >= half the start point's.
-  std::string source = objective_text.empty() ? "default" : "objective";
-  std::string note;
-  std::optional<double> start_voxels;
-  std::vector<std::string> all_constraints = constraints;
-  if (objective_text.empty()) {
-    MatcherPlant::Options probe_options;
-    probe_options.budget.max_evaluations = 1;
-    probe_options.horopter = band;
-    MatcherPlant probe(pair, matcher->Clone(), start, acts, Objective::Parse("voxel-count"),
-                       probe_options);
-    const MetricValue v = probe.Evaluate(probe.DefaultPoint()).metrics.at("voxel-count");
-    if (const std::optional<Constraint> c = DefaultVoxelConstraint(v)) {
-      start_voxels = v.value;
-      all_constraints.insert(all_constraints.begin(), c->ToString());
-      note = "default GT-free objective: p8-entropy subject to " + c->ToString();
-    } else {
-      note =
-          "default GT-free objective: p8-entropy; no voxel-count constraint (the start point "
-          "has no voxel in the horopter)";
-    }
-  }
-  const Objective objective = Objective::Parse(
-      objective_text.empty() ? kDefaultObjectiveMetric : objective_text, all_constraints);
-  MatcherPlant plant(pair, matcher->Clone(), start, acts, objective, plant_options);
-  plant.CheckStartPoint();
-  if (!controller->IsValid(plant, &why)) {
-    throw InvalidArgument("controller '" + controller_name + "' cannot run this loop: " + why);
-  }
+  loop_spec.objective = objective_text;
+  loop_spec.constraints = constraints;
+  loop_spec.controller = controller_name;
+  for (const auto& [key, value] : options) loop_spec.controller_options.push_back(key + "=" + value);
+  loop_spec.budget.max_evaluations = budget;
+  loop_spec.budget.time_limit_seconds = time_limit;
+  loop_spec.budget.threads = threads;
+  loop_spec.seed = seed;
+  loop_spec.horopter = HoropterFrom(horopter, pair);
+  const std::optional<Horopter> band = loop_spec.horopter;
+  Loop loop = BuildLoop(loop_spec, LoopMode::kOffline, pair);
+  MatcherPlant& plant = *loop.plant;
+  Controller* controller = loop.controller.get();
+  const std::vector<Actuator>& acts = loop.actuators;
+  const Objective& objective = loop.objective;
+  const std::string& source = loop.objective_source;
+  const std::string& note = loop.objective_note;
+  const std::optional<double>& start_voxels = loop.start_voxel_count;
   MinimizeOptions minimize;
   minimize.seed = seed;
   Summary summary;
@@ -330,7 +312,7 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
     summary = controller->Minimize(plant, minimize);
   }
   if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
-    throw Error("controller '" + controller_name + "' ended with " + ToString(summary.termination) +
+    throw Error("controller '" + loop.controller_name + "' ended with " + ToString(summary.termination) +
                 ": " + (summary.message.empty() ? "no usable point" : summary.message));
   }
   const ParameterSet best = plant.ToParameters(summary.best_x);
@@ -363,12 +345,12 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
                           "feasible"_a = e.cost.feasible, "cached"_a = e.cached));
   }
   py::dict result(
-      "controller"_a = controller_name, "termination"_a = ToString(summary.termination),
+      "controller"_a = loop.controller_name, "termination"_a = ToString(summary.termination),
       "message"_a = summary.message, "best"_a = ParametersDict(spec, best),
       "best_actuators"_a = best_actuators, "cost"_a = summary.best_cost, "metrics"_a = metrics,
       "undefined"_a = undefined, "evaluations"_a = summary.evaluations, "calls"_a = summary.calls,
       "wall_seconds"_a = summary.wall_seconds, "iterations"_a = summary.iterations.size(),
-      "controller_options"_a = options, "actuators"_a = actuator_list,
+      "controller_options"_a = loop.controller_options, "actuators"_a = actuator_list,
       "objective"_a = objective.ToString(), "constraints"_a = constraint_list,
       "penalty_weight"_a = objective.penalty_weight(), "objective_source"_a = source);
   if (!note.empty()) result["objective_note"] = note;
@@ -529,12 +511,15 @@ PYBIND11_MODULE(stereoloop, m) {
         "default: the scene's.");
   m.def("tune", &Tune, "scene"_a, "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
         "actuators"_a = py::none(), "objective"_a = "",
-        "constraints"_a = std::vector<std::string>{}, "controller"_a = kDefaultController,
+        "constraints"_a = std::vector<std::string>{}, "controller"_a = "",
         "options"_a = std::map<std::string, std::string>{}, "budget"_a = 200, "seed"_a = 1,
-        "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(),
-        "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune'. actuators: "
-        "{name: (lo, hi) or None} or ['name=lo:hi']; default uniquenessRatio. Returns the "
-        "content of result.json as a dict, plus 'trace' (one entry per plant call).");
+        "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(), "preset"_a = "",
+        "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune' does, with "
+        "the same defaults: with no preset, actuators, objective or controller the matcher's "
+        "recommended preset (bm-recommended for opencv-bm and fast-bm), else the built-in "
+        "loop (es on uniquenessRatio, p8-entropy). actuators: {name: (lo, hi) or None} or "
+        "['name=lo:hi']. Returns the content of result.json as a dict, plus 'trace' (one "
+        "entry per plant call).");
 
   py::class_<AdaptiveMatcher>(m, "AdaptiveMatcher",
                               "The tuned or self-tuning matcher, one compute() per frame. Not "

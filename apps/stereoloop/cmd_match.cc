@@ -7,7 +7,7 @@
 #include "commands.h"
 #include "match_output.h"
 #include "matcher_options.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "parameter_config.h"
 #include "scene_options.h"
 #include "stereoloop/io.h"

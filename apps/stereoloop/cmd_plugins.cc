@@ -7,7 +7,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "json_output.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/metric.h"

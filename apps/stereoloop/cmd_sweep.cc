@@ -19,7 +19,7 @@
 #include "evaluation_journal.h"
 #include "json_output.h"
 #include "matcher_options.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "plot.h"
 #include "progress.h"
 #include "run_fingerprint.h"

@@ -11,7 +11,7 @@
 #include "json_output.h"
 #include "loop_options.h"
 #include "matcher_options.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "plot.h"
 #include "progress.h"
 #include "scene_options.h"
@@ -28,7 +28,7 @@ namespace {
 struct TrackOptions {
   SceneOptions scene;
   MatcherOptions matcher;
-  LoopOptions loop;
+  LoopSpec loop;
   // --schedule TEXT: the photometric schedule that makes a sequence of the --scene pair
   // ("frames=30,exposure=1:0.4,..."); empty = PhotometricSchedule's defaults (30 unchanged frames).
   std::string schedule;
@@ -120,7 +120,7 @@ int RunTrack(int argc, char** argv) {
       "stereoloop track"};
   options.scene.AddFlags(&app);
   options.matcher.AddFlags(&app);
-  options.loop.AddFlags(&app, LoopOptions::Mode::kTrack);
+  AddLoopFlags(&app, &options.loop, LoopMode::kOnline);
   app.add_option("--schedule", options.schedule,
                  "Photometric schedule over the --scene pair, e.g. "
                  "frames=30,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,noise=2 (default: 30 "
@@ -132,9 +132,11 @@ int RunTrack(int argc, char** argv) {
   ParseArguments(app, argc, argv);
   std::string error;
   RequireValid(options.IsValid(&error), error);
-  ApplyPresetParameters(options.loop, &options.matcher);
-
-  LoopRequest request = PrepareLoop(options.loop, LoopOptions::Mode::kTrack);
+  Preset preset;
+  if (ResolvePreset(&options.loop, LoopMode::kOnline, &preset)) {
+    options.matcher.preset_set = preset.set;
+  }
+  LoopRequest request = PrepareLoop(options.loop, LoopMode::kOnline);
 
   // ---- the frames -----------------------------------------------------------------------------
   std::vector<StereoPair> frames;
@@ -170,7 +172,8 @@ int RunTrack(int argc, char** argv) {
   PlantBudget budget;
   budget.max_evaluations = frame_count;  // One evaluation per frame.
   budget.threads = 1;
-  Loop loop = BuildLoop(std::move(request), first, configured, budget, every_frame_has_gt);
+  Loop loop = BuildLoop(std::move(request), first.pair, first.horopter, *configured.matcher,
+                        configured.parameters, budget, every_frame_has_gt);
   MatcherPlant& plant = *loop.plant;
   MatcherPlant::Options fixed_options;
   fixed_options.budget = budget;

@@ -12,7 +12,7 @@
 #include "loop_options.h"
 #include "match_output.h"
 #include "matcher_options.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "parameter_config.h"
 #include "plant_journal.h"
 #include "plot.h"
@@ -34,7 +34,7 @@ namespace {
 struct TuneOptions {
   SceneOptions scene;
   MatcherOptions matcher;
-  LoopOptions loop;
+  LoopSpec loop;
   // --out DIR: output folder, created if missing; nothing is written outside it.
   std::string out;
   // --no-plot: skip convergence.png.
@@ -153,7 +153,7 @@ int RunTune(int argc, char** argv) {
       "stereoloop tune"};
   options.scene.AddFlags(&app);
   options.matcher.AddFlags(&app);
-  options.loop.AddFlags(&app, LoopOptions::Mode::kTune);
+  AddLoopFlags(&app, &options.loop, LoopMode::kOffline);
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw convergence.png");
   app.add_flag("--fresh", options.fresh,
@@ -176,24 +176,25 @@ int RunTune(int argc, char** argv) {
   std::string error;
   RequireValid(options.IsValid(&error), error);
   // No loop chosen at all: the objective study's recommendation for this matcher, if any.
-  const Preset* recommended = UseRecommendedPreset(matcher_name, &options.loop);
-  ApplyPresetParameters(options.loop, &options.matcher);
+  options.loop.matcher = matcher_name;
+  Preset preset;
+  bool recommended = false;
+  if (ResolvePreset(&options.loop, LoopMode::kOffline, &preset, &recommended)) {
+    options.matcher.preset_set = preset.set;
+  }
 
   // Names first (controller, options, metrics), then the scene and what depends on it; all of it
   // before the output folder is made or a matcher runs.
-  LoopRequest request = PrepareLoop(options.loop, LoopOptions::Mode::kTune);
+  LoopRequest request = PrepareLoop(options.loop, LoopMode::kOffline);
   const Scene scene = LoadSceneFromOptions(options.scene);
   const StereoPair& pair = scene.pair;
   ConfiguredMatcher configured = ConfigureMatcher(options.matcher);
   const ParameterSpec& spec = configured.matcher->Spec();
   CheckDomains(spec, configured.parameters);
   WarnIfSearchRangeTooSmall(pair, spec, configured.parameters);
-  PlantBudget budget;
-  budget.max_evaluations = options.loop.budget;
-  budget.time_limit_seconds = options.loop.time_limit;
-  budget.threads = options.loop.threads;
-  Loop loop = BuildLoop(std::move(request), scene, configured, budget,
-                        /*ground_truth_metrics=*/true);
+  const PlantBudget budget = options.loop.budget;
+  Loop loop = BuildLoop(std::move(request), pair, scene.horopter, *configured.matcher,
+                        configured.parameters, budget, /*ground_truth_metrics=*/true);
   MatcherPlant& plant = *loop.plant;
   const fs::path out_dir(options.out);
   EnsureOutputDirectory(out_dir);
@@ -204,8 +205,8 @@ int RunTune(int argc, char** argv) {
             << (pair.ground_truth ? ", ground truth" : "") << (pair.camera ? ", camera" : "")
             << ")\n"
             << "horopter:   " << scene.DescribeHoropter() << "\n";
-  if (recommended != nullptr) {
-    std::cout << "preset:     " << recommended->name << " (recommended for " << configured.name
+  if (recommended) {
+    std::cout << "preset:     " << preset.name << " (recommended for " << configured.name
               << " by the objective study; --preset, --objective, --controller or --actuator "
                  "choose otherwise)\n";
   }

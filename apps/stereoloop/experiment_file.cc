@@ -11,7 +11,6 @@
 
 #include "cli_common.h"
 #include "csv.h"
-#include "loop_options.h"
 #include "matcher_options.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/error.h"

@@ -15,7 +15,7 @@
 #include "experiment_baselines.h"
 #include "loop_options.h"
 #include "matcher_options.h"
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "progress.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
@@ -165,7 +165,7 @@ void RunOracle(const JobSpec& job, const Scene& scene, Json* record) {
   const std::string metric = job.inputs.at("metric").get<std::string>();
   MatcherPlant::Options options;
   options.budget.threads = 1;
-  options.extra_metrics = GroundTruthMetrics(scene);
+  options.extra_metrics = GroundTruthMetrics(scene.pair, scene.horopter);
   options.extra_metrics.push_back("density");
   for (const auto& m : job.inputs.value("record", Json::array())) {
     options.extra_metrics.push_back(m.get<std::string>());
@@ -197,27 +197,23 @@ void RunLoop(const JobSpec& job, const Scene& scene, Json* record) {
   const ParameterSpec& spec = configured.matcher->Spec();
   const Json& objective = job.inputs.at("objective");
   const Json& controller = job.inputs.at("controller");
-  LoopOptions loop_options;
-  loop_options.actuators = job.inputs.at("actuators").at("list").get<std::vector<std::string>>();
-  loop_options.objective = objective.at("expression").get<std::string>();
-  loop_options.constraints = objective.at("constraints").get<std::vector<std::string>>();
-  loop_options.controller = controller.at("name").get<std::string>();
-  loop_options.options = controller.at("options").get<std::vector<std::string>>();
-  loop_options.budget = job.inputs.at("budget").get<int>();
-  loop_options.time_limit = job.inputs.at("time_limit").get<double>();
-  loop_options.seed = job.inputs.at("seed").get<std::uint64_t>();
-  loop_options.threads = 1;
+  LoopSpec loop_spec;
+  loop_spec.actuators = job.inputs.at("actuators").at("list").get<std::vector<std::string>>();
+  loop_spec.objective = objective.at("expression").get<std::string>();
+  loop_spec.constraints = objective.at("constraints").get<std::vector<std::string>>();
+  loop_spec.controller = controller.at("name").get<std::string>();
+  loop_spec.controller_options = controller.at("options").get<std::vector<std::string>>();
+  loop_spec.budget.max_evaluations = job.inputs.at("budget").get<int>();
+  loop_spec.budget.time_limit_seconds = job.inputs.at("time_limit").get<double>();
+  loop_spec.budget.threads = 1;
+  loop_spec.seed = job.inputs.at("seed").get<std::uint64_t>();
   std::string why;
-  if (!loop_options.IsValid(&why)) throw InvalidArgument(why);
-  LoopRequest request = PrepareLoop(loop_options, LoopOptions::Mode::kTune);
-  PlantBudget budget;
-  budget.max_evaluations = loop_options.budget;
-  budget.time_limit_seconds = loop_options.time_limit;
-  budget.threads = 1;
-  Loop loop = BuildLoop(std::move(request), scene, configured, budget,
-                        /*ground_truth_metrics=*/true);
+  if (!loop_spec.IsValid(&why)) throw InvalidArgument(why);
+  LoopRequest request = PrepareLoop(loop_spec, LoopMode::kOffline);
+  Loop loop = BuildLoop(std::move(request), scene.pair, scene.horopter, *configured.matcher,
+                        configured.parameters, loop_spec.budget, /*ground_truth_metrics=*/true);
   MinimizeOptions minimize;
-  minimize.seed = loop_options.seed;
+  minimize.seed = loop_spec.seed;
   const Summary summary = loop.controller->Minimize(*loop.plant, minimize);
   (*record)["termination"] = ToString(summary.termination);
   (*record)["message"] = summary.message;

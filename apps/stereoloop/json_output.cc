@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 
 namespace stereoloop::cli {
 

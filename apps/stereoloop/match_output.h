@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "scene_options.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/parameter.h"

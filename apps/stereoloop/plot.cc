@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
 

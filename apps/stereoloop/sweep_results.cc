@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 
 namespace stereoloop::cli {
 

@@ -2,10 +2,10 @@
 
 #include <cmath>
 #include <limits>
-
 #include <opencv2/imgproc.hpp>
 
 #include "stereoloop/error.h"
+#include "stereoloop/loop.h"
 #include "stereoloop/observation.h"
 #include "stereoloop/plugin_module.h"
 #include "stereoloop/registry.h"
@@ -33,35 +33,29 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   matcher_ = MatcherRegistry::Instance().Create(config_.matcher);
   const ParameterSpec& spec = matcher_->Spec();
 
-  if (config_.actuators.empty()) {
-    actuators_.push_back(Actuator::Parse(kDefaultActuator, spec));
-  } else {
-    for (const auto& a : config_.actuators) actuators_.push_back(Actuator::Parse(a.ToText(spec), spec));
+  const bool adaptive = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive;
+  LoopSpec loop_spec;
+  try {
+    loop_spec = LoopSpecFromConfig(config_);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("AdaptiveMatcher: ") + e.what());
   }
-  default_objective_ = config_.objective.empty();
-  objective_ = Objective::Parse(default_objective_ ? kDefaultObjectiveMetric : config_.objective,
-                                config_.constraints);
-  if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
-
-  controller_name_ = config_.controller.empty() ? kDefaultController : config_.controller;
-  controller_ = ControllerRegistry::Instance().Create(controller_name_);
-  controller_->SetOptions(config_.controller_options);
-  if (config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive && !controller_->SupportsOnline()) {
-    throw InvalidArgument(Where("controller") + "'" + controller_name_ +
-                          "' has no online mode (Start/Step), which adaptive mode needs; use es "
-                          "or set adaptive.mode: fixed");
+  horopter_ = loop_spec.horopter;
+  // The loop's names as every other face resolves them (loop.h); fixed mode runs no controller
+  // step, so it needs no online mode.
+  LoopRequest request;
+  try {
+    request = PrepareLoop(loop_spec, adaptive ? LoopMode::kOnline : LoopMode::kOffline);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(Where("controller") + e.what() + "; or set adaptive.mode: fixed");
   }
-
-  if (config_.horopter_px) {
-    horopter_ = Horopter::FromPixels(config_.horopter_px->first, config_.horopter_px->second);
-  } else if (config_.horopter_m) {
-    if (!config_.camera) {
-      throw InvalidArgument(Where("horopter") + "a horopter in metres needs the camera; add "
-                            "camera: {focal_px, baseline_m, ...} or give dmin_px/dmax_px");
-    }
-    horopter_ = Horopter::FromMetres(config_.horopter_m->first, config_.horopter_m->second,
-                                     *config_.camera);
-  }
+  for (const auto& text : request.actuators) actuators_.push_back(Actuator::Parse(text, spec));
+  default_objective_ = !request.objective;
+  objective_ = default_objective_ ? Objective::Parse(kDefaultObjectiveMetric, request.constraints)
+                                  : std::move(*request.objective);
+  if (request.penalty_weight) objective_.set_penalty_weight(*request.penalty_weight);
+  controller_name_ = request.controller_name;
+  controller_ = std::move(request.controller);
 
   // The plant provides the actuators' normalisation and lattice (it measures nothing here); its
   // construction also checks the fixed values and that no metric needs ground truth, which
@@ -82,7 +76,6 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
                           "' cannot run this loop: " + why);
   }
 
-  const bool adaptive = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive;
   if (adaptive) metric_names_ = objective_.MetricNames();
   if (adaptive && default_objective_) metric_names_.push_back("voxel-count");
   for (const auto& m : config_.adaptive.metrics) {
@@ -132,8 +125,8 @@ void AdaptiveMatcher::Reset() { Start(); }
 
 const cv::Mat& AdaptiveMatcher::Grey(const cv::Mat& image, cv::Mat* buffer,
                                      const char* which) const {
-  if (image.empty()) throw InvalidArgument(std::string("AdaptiveMatcher: the ") + which +
-                                           " image is empty");
+  if (image.empty())
+    throw InvalidArgument(std::string("AdaptiveMatcher: the ") + which + " image is empty");
   if (image.type() == CV_8UC1) return image;
   if (image.type() == CV_8UC3) {
     cv::cvtColor(image, *buffer, cv::COLOR_BGR2GRAY);  // Reuses the buffer at the same size.
@@ -261,10 +254,10 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   if (f.adapted) ++stats_.adapted;
   if (!f.skipped.empty()) ++stats_.skipped;
   if (measure && f.skipped.empty()) {
-    stats_.expected_adaptation_ms =
-        stats_.frames == 1 ? f.adaptation_ms
-                           : (1.0 - kEstimateWeight) * stats_.expected_adaptation_ms +
-                                 kEstimateWeight * f.adaptation_ms;
+    stats_.expected_adaptation_ms = stats_.frames == 1
+                                        ? f.adaptation_ms
+                                        : (1.0 - kEstimateWeight) * stats_.expected_adaptation_ms +
+                                              kEstimateWeight * f.adaptation_ms;
   }
   sum_total_ms_ += f.total_ms;
   stats_.mean_total_ms = sum_total_ms_ / stats_.frames;

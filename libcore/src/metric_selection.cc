@@ -1,4 +1,4 @@
-#include "metric_selection.h"
+#include "stereoloop/metric_selection.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 
-namespace stereoloop::cli {
+namespace stereoloop {
 
 std::vector<SelectedMetric> SelectMetrics(const std::vector<std::string>& names,
                                           const StereoPair& pair, const cv::Rect& roi,
@@ -69,4 +69,4 @@ std::string NonNumberReason(const MetricValue& value) {
   return "";
 }
 
-}  // namespace stereoloop::cli
+}  // namespace stereoloop

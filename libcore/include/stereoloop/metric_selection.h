@@ -1,4 +1,4 @@
-// Choosing the metrics a subcommand reports.
+// Choosing the metrics a run reports: every applicable one, or the ones named.
 #pragma once
 
 #include <memory>
@@ -9,7 +9,7 @@
 #include "stereoloop/metric.h"
 #include "stereoloop/observation.h"
 
-namespace stereoloop::cli {
+namespace stereoloop {
 
 struct SelectedMetric {
   std::string name;
@@ -38,4 +38,4 @@ const char* DirectionName(Direction direction);  // "minimize" / "maximize".
 // "nan" for a non-finite value; empty for a finite defined value.
 std::string NonNumberReason(const MetricValue& value);
 
-}  // namespace stereoloop::cli
+}  // namespace stereoloop

@@ -1,0 +1,102 @@
+#include "stereoloop/preset.h"
+
+#include <algorithm>
+#include <mutex>
+
+#include "stereoloop/error.h"
+#include "stereoloop/objective.h"
+
+namespace stereoloop {
+
+namespace {
+
+std::vector<Preset> BuiltInPresets() {
+  return {
+      {"bm-recommended",
+       "the objective study's GT-free loop for block matching (docs/results.md): nlopt:LN_SBPLX "
+       "on uniquenessRatio 0..50, blockSize 7..35, textureThreshold 0..20 and speckleWindowSize "
+       "0..200 (speckleRange 4), maximising density and left-right consistency and minimising "
+       "the outlier fraction",
+       {"uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
+        "speckleWindowSize=0:200"},
+       "density+2*lr-consistency+2*outlier-fraction",
+       {},
+       "nlopt:LN_SBPLX",
+       {},
+       {"speckleRange=4"},
+       {"opencv-bm", "fast-bm"}},
+      {"p8-voxels",
+       "tune's defaults for matchers without a recommended preset, and track's: es on "
+       "uniquenessRatio minimising the p8 entropy subject to voxel-count >= half the count at "
+       "the start point",
+       {kDefaultActuator},
+       "",
+       {},
+       kDefaultController,
+       {},
+       {},
+       {}},
+      {"paper",
+       "the paper's SISO loop: extremum seeking on uniquenessRatio (0..100) minimising the "
+       "p8 entropy of the horopter segmentation, unconstrained",
+       {"uniquenessRatio=0:100"},
+       "p8-entropy",
+       {},
+       "es",
+       {"preset=paper"},
+       {},
+       {}},
+  };
+}
+
+struct PresetTable {
+  std::mutex mutex;
+  std::vector<Preset> presets = BuiltInPresets();  // Sorted by name.
+};
+
+PresetTable& Table() {
+  static PresetTable table;
+  return table;
+}
+
+}  // namespace
+
+std::vector<Preset> Presets() {
+  PresetTable& table = Table();
+  std::lock_guard<std::mutex> lock(table.mutex);
+  return table.presets;
+}
+
+Preset FindPreset(const std::string& name) {
+  std::string known;
+  for (const auto& p : Presets()) {
+    if (p.name == name) return p;
+    known += (known.empty() ? "" : ", ") + p.name;
+  }
+  throw NotFound("unknown preset '" + name + "' (known: " + known + ")");
+}
+
+bool RecommendedPreset(const std::string& matcher, Preset* preset) {
+  for (const auto& p : Presets()) {
+    if (std::find(p.recommended_for.begin(), p.recommended_for.end(), matcher) !=
+        p.recommended_for.end()) {
+      if (preset) *preset = p;
+      return true;
+    }
+  }
+  return false;
+}
+
+void AddPreset(Preset preset) {
+  if (preset.name.empty()) throw Error("a preset needs a name");
+  PresetTable& table = Table();
+  std::lock_guard<std::mutex> lock(table.mutex);
+  for (const auto& p : table.presets) {
+    if (p.name == preset.name) throw Error("preset '" + preset.name + "' is already registered");
+  }
+  table.presets.push_back(std::move(preset));
+  std::sort(table.presets.begin(), table.presets.end(),
+            [](const Preset& a, const Preset& b) { return a.name < b.name; });
+}
+
+}  // namespace stereoloop
