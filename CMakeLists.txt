@@ -81,6 +81,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 
 add_subdirectory(libcore)
 add_subdirectory(plugins)
+add_subdirectory(libexperiments)
 add_subdirectory(apps/stereoloop)
 add_subdirectory(fuzz)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt")

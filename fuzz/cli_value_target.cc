@@ -13,11 +13,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "experiment_matrix.h"
+#include "stereoloop/experiments/experiment_matrix.h"
 #include "fuzz_input.h"
 #include "fuzz_target.h"
-#include "matcher_options.h"
-#include "scene_options.h"
+#include "stereoloop/experiments/matcher_options.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/camera.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/horopter.h"
@@ -57,7 +57,7 @@ void FuzzCliValue(std::string_view input) {
     const ParameterSpec& spec = SpecOf(flag == "set-bm" ? "opencv-bm" : "opencv-sgbm");
     // As the commands do: parse, then check the domain.
     const auto [name, v] = ParseAssignment(spec, value);
-    cli::CheckDomains(spec, {{name, v}});
+    experiments::CheckDomains(spec, {{name, v}});
     Require(spec.Get(name).Accepts(v), "--set accepted an out-of-domain value for " + name);
   } else if (flag == "sweep-actuator") {
     const cli::ActuatorRange range = cli::ParseActuator(SpecOf("opencv-bm"), value);
@@ -87,11 +87,11 @@ void FuzzCliValue(std::string_view input) {
     Require(std::isfinite(h.dmin_px) && std::isfinite(h.dmax_px) && h.dmin_px < h.dmax_px,
             "a horopter was accepted with an empty or non-finite band");
   } else if (flag == "roi") {
-    const cv::Rect roi = cli::ParseRoi(value);
+    const cv::Rect roi = experiments::ParseRoi(value);
     Require(roi.x >= 0 && roi.y >= 0 && roi.width > 0 && roi.height > 0,
             "--roi accepted a negative or empty rectangle");
   } else if (flag == "shard") {
-    const cli::Shard shard = cli::ParseShard(value);
+    const experiments::Shard shard = experiments::ParseShard(value);
     Require(shard.count >= 1 && shard.index >= 0 && shard.index < shard.count,
             "--shard accepted I/N outside 0 <= I < N");
   } else if (flag == "controller-option") {

@@ -6,7 +6,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "experiment_file.h"
+#include "stereoloop/experiments/experiment_file.h"
 #include "fuzz_input.h"
 #include "fuzz_target.h"
 
@@ -55,7 +55,7 @@ void FuzzExperiment(std::string_view input) {
   const auto folder = FreshScratchFolder();
   const auto file = WriteFile(folder, "experiment.yaml", input);
   const EmptyDataRoot data_root(folder / "data");
-  const cli::Experiment e = cli::ParseExperimentFile(file);
+  const experiments::Experiment e = experiments::ParseExperimentFile(file);
   RequireUniqueLabels(e.scenes, "scene");
   RequireUniqueLabels(e.matchers, "matcher");
   RequireUniqueLabels(e.actuator_sets, "actuator set");

@@ -9,8 +9,8 @@
 
 #include "fuzz_input.h"
 #include "fuzz_target.h"
-#include "matcher_options.h"
-#include "parameter_config.h"
+#include "stereoloop/experiments/matcher_options.h"
+#include "stereoloop/experiments/parameter_config.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
 
@@ -18,12 +18,12 @@ namespace stereoloop::fuzz {
 
 void FuzzOpenCvYaml(std::string_view input) {
   const auto file = WriteFile(FreshScratchFolder(), "matcher.yaml", input);
-  const cli::ParameterConfig config = cli::ReadParameterConfig(file, "opencv-bm");
+  const experiments::ParameterConfig config = experiments::ReadParameterConfig(file, "opencv-bm");
   const std::string matcher = config.matcher.empty() ? "opencv-bm" : config.matcher;
   const auto instance = MatcherRegistry::Instance().Create(matcher);
   ParameterSet params = instance->Spec().Defaults();
-  cli::ApplyParameterConfig(config, matcher, instance->Spec(), &params);
-  cli::CheckDomains(instance->Spec(), params);
+  experiments::ApplyParameterConfig(config, matcher, instance->Spec(), &params);
+  experiments::CheckDomains(instance->Spec(), params);
   for (const auto& [name, value] : params) {
     if (!instance->Spec().Get(name).Accepts(value)) {
       throw std::logic_error("an imported value of " + name + " is outside its domain");

@@ -5,6 +5,7 @@ include(GoogleTest)
 file(GLOB STEREOLOOP_TEST_SOURCES CONFIGURE_DEPENDS
      "${PROJECT_SOURCE_DIR}/libcore/src/*_test.cc"
      "${PROJECT_SOURCE_DIR}/plugins/*/*_test.cc"
+     "${PROJECT_SOURCE_DIR}/libexperiments/src/*_test.cc"
      "${PROJECT_SOURCE_DIR}/apps/stereoloop/*_test.cc"
      "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc")
 
@@ -12,7 +13,8 @@ file(GLOB STEREOLOOP_TEST_SOURCES CONFIGURE_DEPENDS
 # (apps/stereoloop/*_test.cc) link here too.
 add_executable(stereoloop_tests ${STEREOLOOP_TEST_SOURCES} test_main.cc test_util.cc)
 target_include_directories(stereoloop_tests PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/libcore/src)
+  ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/libcore/src
+  ${PROJECT_SOURCE_DIR}/libexperiments/src)
 target_link_libraries(stereoloop_tests PRIVATE
   stereoloop_fuzz_targets stereoloop::plugins OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d
   nlohmann_json::nlohmann_json yaml-cpp TBB::tbb GTest::gtest GTest::gmock)

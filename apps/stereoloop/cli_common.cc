@@ -21,10 +21,4 @@ void RequireValid(bool valid, const std::string& error) {
   if (!valid) throw UsageError(error);
 }
 
-std::string Join(const std::vector<std::string>& items, const std::string& separator) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
-  return out;
-}
-
 }  // namespace stereoloop::cli

@@ -7,20 +7,19 @@
 #include <CLI/CLI.hpp>
 
 #include "stereoloop/error.h"
+#include "stereoloop/text.h"
+
+namespace stereoloop::experiments {}
 
 namespace stereoloop::cli {
+
+// The CLI is a face over the engine: its names are used here unqualified.
+using namespace stereoloop::experiments;
 
 // Exit codes of the stereoloop binary.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRuntimeError = 1;  // The work failed (missing file, bad value, ...).
 inline constexpr int kExitUsageError = 2;    // The command line itself is malformed.
-
-// The command line cannot be understood (malformed flag value, conflicting flags). main() maps it
-// to exit code 2; every other stereoloop::Error maps to 1.
-class UsageError : public InvalidArgument {
- public:
-  using InvalidArgument::InvalidArgument;
-};
 
 // Thrown by ParseArguments after CLI11 has printed help (code 0) or its own parse error (code 2):
 // the process should end with `code` and print nothing more.
@@ -35,7 +34,5 @@ void ParseArguments(CLI::App& app, int argc, char** argv);
 // Throws UsageError(error) when `valid` is false; the COLMAP-style IsValid gate before any work.
 void RequireValid(bool valid, const std::string& error);
 
-// "a, b, c".
-std::string Join(const std::vector<std::string>& items, const std::string& separator = ", ");
 
 }  // namespace stereoloop::cli

@@ -9,11 +9,11 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "experiment_file.h"
-#include "experiment_matrix.h"
-#include "experiment_runner.h"
-#include "json_output.h"
-#include "report.h"
+#include "stereoloop/experiments/experiment_file.h"
+#include "stereoloop/experiments/experiment_matrix.h"
+#include "stereoloop/experiments/experiment_runner.h"
+#include "stereoloop/experiments/json_output.h"
+#include "stereoloop/experiments/report.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
 

@@ -4,12 +4,13 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "run_flags.h"
 #include "commands.h"
-#include "match_output.h"
-#include "matcher_options.h"
+#include "stereoloop/experiments/match_output.h"
+#include "stereoloop/experiments/matcher_options.h"
 #include "stereoloop/metric_selection.h"
-#include "parameter_config.h"
-#include "scene_options.h"
+#include "stereoloop/experiments/parameter_config.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/io.h"
 
 namespace fs = std::filesystem;
@@ -45,8 +46,8 @@ int RunMatch(int argc, char** argv) {
                "segmentation.png (the horopter segmentation), cloud.ply (with a camera) and "
                "metrics.json.",
                "stereoloop match"};
-  options.scene.AddFlags(&app);
-  options.matcher.AddFlags(&app);
+  AddSceneFlags(&app, &options.scene);
+  AddMatcherFlags(&app, &options.matcher);
   app.add_option("--metric", options.metrics,
                  "Metric to report, repeatable (default: every applicable metric)")
       ->allow_extra_args(false);

@@ -6,7 +6,7 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "json_output.h"
+#include "stereoloop/experiments/json_output.h"
 #include "stereoloop/metric_selection.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/matcher.h"

@@ -14,21 +14,22 @@
 #include <tbb/parallel_for.h>
 
 #include "cli_common.h"
+#include "run_flags.h"
 #include "commands.h"
-#include "csv.h"
-#include "evaluation_journal.h"
-#include "json_output.h"
-#include "matcher_options.h"
+#include "stereoloop/experiments/csv.h"
+#include "stereoloop/experiments/evaluation_journal.h"
+#include "stereoloop/experiments/json_output.h"
+#include "stereoloop/experiments/matcher_options.h"
 #include "stereoloop/metric_selection.h"
-#include "plot.h"
-#include "progress.h"
-#include "run_fingerprint.h"
-#include "scene_options.h"
+#include "stereoloop/experiments/plot.h"
+#include "stereoloop/experiments/progress.h"
+#include "stereoloop/experiments/run_fingerprint.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
 #include "stereoloop/observation.h"
 #include "sweep_grid.h"
-#include "sweep_results.h"
+#include "stereoloop/experiments/sweep_results.h"
 
 namespace fs = std::filesystem;
 
@@ -162,8 +163,8 @@ int RunSweep(int argc, char** argv) {
                "appended to sweep.journal.jsonl: a rerun of the same command after a kill "
                "evaluates only the points missing there.",
                "stereoloop sweep"};
-  options.scene.AddFlags(&app);
-  options.matcher.AddFlags(&app);
+  AddSceneFlags(&app, &options.scene);
+  AddMatcherFlags(&app, &options.matcher);
   app.add_option("--actuator", options.actuators,
                  "Parameter to sweep NAME=LO:HI[:STEP], repeatable (STEP default: the "
                  "parameter's lattice step)")

@@ -6,15 +6,16 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "run_flags.h"
 #include "commands.h"
-#include "csv.h"
-#include "json_output.h"
+#include "stereoloop/experiments/csv.h"
+#include "stereoloop/experiments/json_output.h"
 #include "loop_options.h"
-#include "matcher_options.h"
+#include "stereoloop/experiments/matcher_options.h"
 #include "stereoloop/metric_selection.h"
-#include "plot.h"
-#include "progress.h"
-#include "scene_options.h"
+#include "stereoloop/experiments/plot.h"
+#include "stereoloop/experiments/progress.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
 #include "stereoloop/sequence.h"
@@ -118,8 +119,8 @@ int RunTrack(int argc, char** argv) {
       "also run with the start parameters fixed (open loop). Writes into --out: "
       "track.csv, track.png and result.json.",
       "stereoloop track"};
-  options.scene.AddFlags(&app);
-  options.matcher.AddFlags(&app);
+  AddSceneFlags(&app, &options.scene);
+  AddMatcherFlags(&app, &options.matcher);
   AddLoopFlags(&app, &options.loop, LoopMode::kOnline);
   app.add_option("--schedule", options.schedule,
                  "Photometric schedule over the --scene pair, e.g. "

@@ -6,20 +6,21 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "run_flags.h"
 #include "commands.h"
-#include "csv.h"
-#include "json_output.h"
+#include "stereoloop/experiments/csv.h"
+#include "stereoloop/experiments/json_output.h"
 #include "loop_options.h"
-#include "match_output.h"
-#include "matcher_options.h"
+#include "stereoloop/experiments/match_output.h"
+#include "stereoloop/experiments/matcher_options.h"
 #include "stereoloop/metric_selection.h"
-#include "parameter_config.h"
-#include "plant_journal.h"
-#include "plot.h"
-#include "progress.h"
-#include "ros2_yaml.h"
-#include "run_fingerprint.h"
-#include "scene_options.h"
+#include "stereoloop/experiments/parameter_config.h"
+#include "stereoloop/experiments/plant_journal.h"
+#include "stereoloop/experiments/plot.h"
+#include "stereoloop/experiments/progress.h"
+#include "stereoloop/experiments/ros2_yaml.h"
+#include "stereoloop/experiments/run_fingerprint.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/config.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
@@ -151,8 +152,8 @@ int RunTune(int argc, char** argv) {
       "tune.journal.jsonl as it finishes: a rerun of the same command after a kill replays "
       "those and measures only the rest.",
       "stereoloop tune"};
-  options.scene.AddFlags(&app);
-  options.matcher.AddFlags(&app);
+  AddSceneFlags(&app, &options.scene);
+  AddMatcherFlags(&app, &options.matcher);
   AddLoopFlags(&app, &options.loop, LoopMode::kOffline);
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", options.no_plot, "Do not draw convergence.png");

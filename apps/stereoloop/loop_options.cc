@@ -1,7 +1,7 @@
 #include "loop_options.h"
 
 #include "cli_common.h"
-#include "csv.h"
+#include "stereoloop/experiments/csv.h"
 #include "stereoloop/error.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/metric_selection.h"
@@ -78,36 +78,6 @@ void ApplyRunConfigToLoop(const RunConfig& config, const std::string& file, cons
   }
   if (!given("--threads") && config.threads) spec->budget.threads = *config.threads;
   if (!given("--seed") && config.seed) spec->seed = *config.seed;
-}
-
-Json LoopJson(const Loop& loop, const ParameterSpec& spec) {
-  Json options = Json::object();
-  for (const auto& [key, value] : loop.controller_options) options[key] = value;
-  Json actuators = Json::array();
-  for (const auto& a : loop.actuators) {
-    const Parameter& p = spec.Get(a.name);
-    actuators.push_back({{"name", a.name},
-                         {"lo", ParameterValueJson(p, a.lo)},
-                         {"hi", ParameterValueJson(p, a.hi)},
-                         {"step", p.LatticeStep()}});
-  }
-  Json constraints = Json::array();
-  for (const auto& c : loop.objective.constraints()) constraints.push_back(c.ToString());
-  Json out = {{"controller", loop.controller_name},
-              {"controller_options", options},
-              {"actuators", actuators},
-              {"objective", loop.objective.ToString()},
-              {"constraints", constraints},
-              {"penalty_weight", loop.objective.penalty_weight()},
-              {"objective_source", loop.objective_source}};
-  if (!loop.objective_note.empty()) out["objective_note"] = loop.objective_note;
-  if (loop.start_voxel_count) out["start_voxel_count"] = *loop.start_voxel_count;
-  out["recorded_metrics"] = loop.plant->metric_names();
-  return out;
-}
-
-std::string MetricCell(const MetricValue& value) {
-  return NonNumberReason(value).empty() ? FormatNumber(value.value) : "";
 }
 
 }  // namespace stereoloop::cli

@@ -5,7 +5,6 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "json_output.h"
 #include "stereoloop/config.h"
 #include "stereoloop/loop.h"
 
@@ -21,14 +20,5 @@ void AddLoopFlags(CLI::App* app, LoopSpec* spec, LoopMode mode);
 // --option keys over them one by one. The matcher must be registered (for the actuator boxes).
 void ApplyRunConfigToLoop(const RunConfig& config, const std::string& file, const CLI::App& app,
                           LoopSpec* spec);
-
-// The loop's set-up for result files, one flat object: controller, controller_options,
-// actuators [{name, lo, hi, step}], objective (canonical expression), constraints, penalty_weight,
-// objective_source, objective_note and start_voxel_count (default objective only), and
-// recorded_metrics (what each evaluation measures).
-Json LoopJson(const Loop& loop, const ParameterSpec& spec);
-
-// A CSV cell for a metric value: the number, or empty when undefined or not finite.
-std::string MetricCell(const MetricValue& value);
 
 }  // namespace stereoloop::cli

@@ -50,8 +50,8 @@ int Dispatch(int argc, char** argv) {
   }
   std::vector<std::string> known;
   for (const auto& c : kCommands) known.emplace_back(c.name);
-  throw stereoloop::cli::UsageError("unknown command '" + command +
-                                    "' (known: " + stereoloop::cli::Join(known) + ")");
+  throw stereoloop::UsageError("unknown command '" + command +
+                                    "' (known: " + stereoloop::Join(known) + ")");
 }
 
 }  // namespace
@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
     return Dispatch(argc, argv);
   } catch (const stereoloop::cli::ExitRequest& exit) {
     return exit.code;
-  } catch (const stereoloop::cli::UsageError& e) {
+  } catch (const stereoloop::UsageError& e) {
     std::cerr << "stereoloop: error: " << e.what() << "\n";
     return stereoloop::cli::kExitUsageError;
   } catch (const stereoloop::Error& e) {

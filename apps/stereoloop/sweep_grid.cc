@@ -4,7 +4,7 @@
 #include <set>
 
 #include "cli_common.h"
-#include "csv.h"
+#include "stereoloop/experiments/csv.h"
 #include "stereoloop/error.h"
 
 namespace stereoloop::cli {

@@ -11,4 +11,10 @@ std::string Trim(const std::string& s) {
   return s.substr(b, e - b);
 }
 
+std::string Join(const std::vector<std::string>& items, const std::string& separator) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
+}
+
 }  // namespace stereoloop

@@ -25,6 +25,14 @@ class InvalidArgument : public Error {
   using Error::Error;
 };
 
+// A request cannot be understood: a malformed flag value, experiment-file entry or spec, or
+// options that conflict. Front ends report it as a usage error (the CLI exits with 2; every other
+// Error exits with 1).
+class UsageError : public InvalidArgument {
+ public:
+  using InvalidArgument::InvalidArgument;
+};
+
 // A file or folder is missing, unreadable, of the wrong format or inconsistent.
 class IoError : public Error {
  public:

@@ -2,10 +2,14 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace stereoloop {
 
 // `s` without leading and trailing white space (std::isspace: blanks, tabs, CR, LF).
 std::string Trim(const std::string& s);
+
+// "a, b, c": the items with `separator` between them.
+std::string Join(const std::vector<std::string>& items, const std::string& separator = ", ");
 
 }  // namespace stereoloop

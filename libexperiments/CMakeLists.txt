@@ -1,0 +1,48 @@
+# libexperiments: the engine the faces share (target stereoloop::experiments, libstereoloop-
+# experiments.so). Everything a run does besides the loop itself, which is libcore's: resolving
+# scenes and matcher parameters from a request, the files of a match, a sweep or a tune, journals
+# and resume, and the experiment engine of `compare` (experiment files, the job matrix, the
+# runner, baselines, oracles, typed job records and reports). The CLI (apps/stereoloop) and the
+# Python module only parse, print and call it. Not to be confused with experiments/ at the top of
+# the repository, which holds the studies' definitions and scripts.
+#
+# It knows no concrete plugin: scenes, matchers, metrics and controllers come from libcore's
+# registries (the CLI links the built-ins, the Python module loads them as a module).
+set(STEREOLOOP_EXPERIMENTS_SOURCES
+  src/csv.cc
+  src/evaluation_journal.cc
+  src/experiment_baselines.cc
+  src/experiment_file.cc
+  src/experiment_matrix.cc
+  src/experiment_runner.cc
+  src/hash.cc
+  src/json_output.cc
+  src/match_output.cc
+  src/matcher_options.cc
+  src/parameter_config.cc
+  src/plant_journal.cc
+  src/plot.cc
+  src/progress.cc
+  src/report.cc
+  src/ros2_yaml.cc
+  src/run_fingerprint.cc
+  src/scene_options.cc
+  src/sweep_results.cc)
+list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+
+add_library(stereoloop_experiments SHARED ${STEREOLOOP_EXPERIMENTS_SOURCES})
+add_library(stereoloop::experiments ALIAS stereoloop_experiments)
+set_target_properties(stereoloop_experiments PROPERTIES
+  OUTPUT_NAME stereoloop-experiments
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR})
+target_include_directories(stereoloop_experiments
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>
+  PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Public headers expose nlohmann::ordered_json (job records, result files) and libcore's types.
+target_link_libraries(stereoloop_experiments
+  PUBLIC stereoloop::core nlohmann_json::nlohmann_json
+  PRIVATE OpenCV::imgproc OpenCV::imgcodecs yaml-cpp TBB::tbb)

@@ -1,0 +1,15 @@
+// Writing CSV (RFC 4180: comma-separated, fields with commas, quotes or newlines quoted).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace stereoloop::experiments {
+
+std::string CsvField(const std::string& text);
+// The fields joined by commas, with a trailing "\n".
+std::string CsvRow(const std::vector<std::string>& fields);
+// Shortest round-trippable-enough text of a number: "%.12g" (integers without a decimal point).
+std::string FormatNumber(double value);
+
+}  // namespace stereoloop::experiments
