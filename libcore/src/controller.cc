@@ -1,7 +1,6 @@
 #include "stereoloop/controller.h"
 
-#include <cmath>
-
+#include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 
 namespace stereoloop {
@@ -35,40 +34,32 @@ std::map<std::string, std::string> ParseOptionList(const std::vector<std::string
 
 double ParseOptionDouble(const std::string& controller, const std::string& key,
                          const std::string& value) {
-  std::size_t used = 0;
   double v = 0.0;
-  try {
-    v = std::stod(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != value.size() || !std::isfinite(v)) {
-    throw InvalidArgument(controller + " option " + key + " = '" + value + "': not a number");
+  if (!option_internal::Parse(value, &v)) {
+    throw InvalidArgument(controller + " option " + key + " = '" + value +
+                          "': " + option_internal::Malformed(&v));
   }
   return v;
 }
 
 int ParseOptionInt(const std::string& controller, const std::string& key,
                    const std::string& value) {
-  std::size_t used = 0;
-  long v = 0;
-  try {
-    v = std::stol(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
+  int v = 0;
+  if (!option_internal::Parse(value, &v)) {
+    throw InvalidArgument(controller + " option " + key + " = '" + value +
+                          "': " + option_internal::Malformed(&v));
   }
-  if (used == 0 || used != value.size() || v < INT32_MIN || v > INT32_MAX) {
-    throw InvalidArgument(controller + " option " + key + " = '" + value + "': not an integer");
-  }
-  return static_cast<int>(v);
+  return v;
 }
 
 bool ParseOptionBool(const std::string& controller, const std::string& key,
                      const std::string& value) {
-  if (value == "true" || value == "1" || value == "yes" || value == "on") return true;
-  if (value == "false" || value == "0" || value == "no" || value == "off") return false;
-  throw InvalidArgument(controller + " option " + key + " = '" + value +
-                        "': expected true or false");
+  bool v = false;
+  if (!option_internal::Parse(value, &v)) {
+    throw InvalidArgument(controller + " option " + key + " = '" + value +
+                          "': " + option_internal::Malformed(&v));
+  }
+  return v;
 }
 
 }  // namespace stereoloop

@@ -36,10 +36,11 @@ class Controller {
  public:
   virtual ~Controller() = default;
 
-  // The options this controller takes (--option KEY=VALUE).
+  // The options this controller takes (--option KEY=VALUE). Controllers implement this and
+  // SetOptions from one declaration per option (OptionBinder, controller_options.h).
   virtual std::vector<OptionInfo> OptionList() const = 0;
   // Sets options from KEY=VALUE text; throws InvalidArgument for an unknown key (listing the
-  // known ones) or a malformed value.
+  // known ones), a malformed value or one out of range, and then changes nothing.
   virtual void SetOptions(const std::map<std::string, std::string>& options) = 0;
   // Checks the options against the plant (e.g. a dither smaller than one lattice step), with a
   // message naming the violated constraint.
@@ -60,7 +61,8 @@ class Controller {
 // Parses ["k=v", ...] into a map; malformed entries and repeated keys throw InvalidArgument.
 std::map<std::string, std::string> ParseOptionList(const std::vector<std::string>& items);
 
-// Helpers for controllers' SetOptions: parse a value or throw InvalidArgument naming the option.
+// Parse one option value or throw InvalidArgument naming the option ("es option gain = 'x': not a
+// number"), for options parsed by hand; OptionBinder parses declared options the same way.
 double ParseOptionDouble(const std::string& controller, const std::string& key,
                          const std::string& value);
 int ParseOptionInt(const std::string& controller, const std::string& key, const std::string& value);

@@ -5,6 +5,7 @@
 #include "stereoloop/camera.h"
 #include "stereoloop/config.h"
 #include "stereoloop/controller.h"
+#include "stereoloop/controller_options.h"
 #include "stereoloop/disparity.h"
 #include "stereoloop/error.h"
 #include "stereoloop/evaluation.h"
