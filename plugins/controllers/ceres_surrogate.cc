@@ -12,9 +12,9 @@
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
 
-#include "controllers/summary_util.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/summary_builder.h"
 
 namespace stereoloop::controllers {
 

@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "controllers/summary_util.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/summary_builder.h"
 
 namespace stereoloop::controllers {
 namespace {

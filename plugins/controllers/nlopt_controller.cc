@@ -14,10 +14,10 @@
 #include <stdexcept>
 #include <utility>
 
-#include "controllers/summary_util.h"
 #include "stereoloop/error.h"
 #include "stereoloop/objective.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/summary_builder.h"
 
 namespace stereoloop::controllers {
 namespace {

@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <utility>
 
-#include "controllers/summary_util.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/summary_builder.h"
 
 namespace stereoloop::controllers {
 namespace {

@@ -23,3 +23,4 @@
 #include "stereoloop/scene.h"
 #include "stereoloop/stereo_pair.h"
 #include "stereoloop/summary.h"
+#include "stereoloop/summary_builder.h"

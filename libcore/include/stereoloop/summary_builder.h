@@ -1,5 +1,6 @@
-// Filling the controller-independent fields of a Summary from a Plant, so every controller reports
-// best point, parameters, metrics and counters the same way.
+// Filling the controller-independent fields of a Summary from a Plant, so every controller
+// (built-in or in a plugin module) reports best point, parameters, metrics and counters the same
+// way.
 #pragma once
 
 #include <string>
@@ -8,7 +9,7 @@
 #include "stereoloop/plant.h"
 #include "stereoloop/summary.h"
 
-namespace stereoloop::controllers {
+namespace stereoloop {
 
 // Sets best_x, best_parameters, best_cost, best_metrics (from plant.best()), evaluations, calls
 // and wall_seconds (= plant.elapsed_seconds() unless `wall_seconds` >= 0). best_parameters holds
@@ -26,4 +27,4 @@ Summary MakeSummary(const Plant& plant, const std::string& controller, Terminati
 // MatcherPlant, the actuator values otherwise.
 ParameterSet ReportedParameters(const Plant& plant, const std::vector<double>& snapped);
 
-}  // namespace stereoloop::controllers
+}  // namespace stereoloop

@@ -1,11 +1,11 @@
-#include "controllers/summary_util.h"
+#include "stereoloop/summary_builder.h"
 
 #include <utility>
 
 #include "stereoloop/matcher_plant.h"
 #include "stereoloop/objective.h"
 
-namespace stereoloop::controllers {
+namespace stereoloop {
 
 ParameterSet ReportedParameters(const Plant& plant, const std::vector<double>& snapped) {
   // The only place a controller looks through the Plant interface: a MatcherPlant knows the fixed
@@ -46,4 +46,4 @@ Summary MakeSummary(const Plant& plant, const std::string& controller, Terminati
   return s;
 }
 
-}  // namespace stereoloop::controllers
+}  // namespace stereoloop
