@@ -12,6 +12,7 @@
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
 
+#include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -35,15 +36,6 @@ constexpr double kShrinkBelow = 0.25;   // Ratio below which a step failed.
 constexpr double kExpandAbove = 0.75;   // Ratio above which a boundary step expands the region.
 constexpr double kSpreadPerMad = 1.4826;  // Median absolute residual -> Gaussian sigma.
 constexpr int kRobustPasses = 4;  // Robust re-fits, each with the scale of the last residuals.
-
-SurrogateLoss ParseLoss(const std::string& text) {
-  for (SurrogateLoss l : {SurrogateLoss::kNone, SurrogateLoss::kHuber, SurrogateLoss::kSoftL1,
-                          SurrogateLoss::kCauchy}) {
-    if (text == ToString(l)) return l;
-  }
-  throw InvalidArgument(std::string(CeresSurrogate::kName) + " option loss = '" + text +
-                        "': expected none, huber, soft_l1 or cauchy");
-}
 
 std::string Num(double v) {
   char buf[32];
@@ -360,71 +352,71 @@ std::vector<double> MinimizeInBox(const QuadraticModel& model, const std::vector
 
 // ---- options ---------------------------------------------------------------------------------
 
-bool CeresSurrogate::Options::IsValid(std::string* error) const {
-  const std::string prefix = "CeresSurrogate::Options::";
-  std::string why;
-  if (!(initial_radius > 0.0 && initial_radius <= kMaxRadius)) {
-    why = "initial_radius = " + Num(initial_radius) + "; must be in (0, 0.5] (normalised box)";
-  } else if (!(min_radius > 0.0 && min_radius <= initial_radius)) {
-    why = "min_radius = " + Num(min_radius) + "; must be in (0, initial_radius = " +
-          Num(initial_radius) + "]";
-  } else if (design_size < 0) {
-    why = "design_size = " + std::to_string(design_size) +
-          "; must be 0 (automatic) or >= n + 1";
-  } else if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) {
-    why = "loss_scale = " + Num(loss_scale) + "; must be > 0 (multiple of the residual spread)";
-  } else if (!(shrink_factor > 0.0 && shrink_factor < 1.0)) {
-    why = "shrink_factor = " + Num(shrink_factor) + "; must be in (0, 1)";
-  } else if (max_iterations < 1) {
-    why = "max_iterations = " + std::to_string(max_iterations) + "; must be >= 1";
+namespace {
+
+void Declare(OptionBinder& b, CeresSurrogate::Options& o) {
+  b.Add("initial_radius", &o.initial_radius,
+        "starting trust-region half-width, normalised box units, (0, 0.5]")
+      .GreaterThan(0)
+      .AtMost(kMaxRadius)
+      .Note("(normalised box)");
+  // At most initial_radius: checked in Options::IsValid.
+  b.Add("min_radius", &o.min_radius,
+        "radius on continuous axes at which a step without progress converges, (0, "
+        "initial_radius]")
+      .GreaterThan(0);
+  b.Add("design_size", &o.design_size,
+        "distinct samples per fit; 0 = (n+1)(n+2)/2 + n, else >= n + 1")
+      .AtLeast(0)
+      .Note("(0 = automatic, else >= n + 1)");
+  std::vector<std::pair<std::string, SurrogateLoss>> losses;
+  for (SurrogateLoss l : {SurrogateLoss::kNone, SurrogateLoss::kHuber, SurrogateLoss::kSoftL1,
+                          SurrogateLoss::kCauchy}) {
+    losses.emplace_back(ToString(l), l);
   }
-  if (why.empty()) return true;
-  if (error) *error = prefix + why;
-  return false;
+  b.AddChoice("loss", &o.loss, std::move(losses),
+              "robust loss of the fit: none, huber, soft_l1, cauchy");
+  b.Add("loss_scale", &o.loss_scale,
+        "robust loss scale in multiples of the least-squares residual spread, > 0")
+      .GreaterThan(0)
+      .Note("(multiple of the residual spread)");
+  b.Add("shrink_factor", &o.shrink_factor, "radius multiplier after a failed step, (0, 1)")
+      .GreaterThan(0)
+      .LessThan(1);
+  b.Add("max_iterations", &o.max_iterations, "fit-and-step iterations, >= 1").AtLeast(1);
+}
+
+}  // namespace
+
+bool CeresSurrogate::Options::IsValid(std::string* error) const {
+  Options copy = *this;
+  OptionBinder binder(kName);
+  Declare(binder, copy);
+  if (!binder.Validate(error)) return false;
+  if (min_radius > initial_radius) {
+    if (error) {
+      *error = std::string(kName) + " option min_radius = " + Num(min_radius) +
+               "; must be in (0, initial_radius = " + Num(initial_radius) + "]";
+    }
+    return false;
+  }
+  return true;
 }
 
 std::vector<OptionInfo> CeresSurrogate::OptionList() const {
-  const Options d;
-  return {
-      {"initial_radius", Num(d.initial_radius),
-       "starting trust-region half-width, normalised box units, (0, 0.5]"},
-      {"min_radius", Num(d.min_radius),
-       "radius on continuous axes at which a step without progress converges, (0, "
-       "initial_radius]"},
-      {"design_size", std::to_string(d.design_size),
-       "distinct samples per fit; 0 = (n+1)(n+2)/2 + n, else >= n + 1"},
-      {"loss", ToString(d.loss), "robust loss of the fit: none, huber, soft_l1, cauchy"},
-      {"loss_scale", Num(d.loss_scale),
-       "robust loss scale in multiples of the least-squares residual spread, > 0"},
-      {"shrink_factor", Num(d.shrink_factor), "radius multiplier after a failed step, (0, 1)"},
-      {"max_iterations", std::to_string(d.max_iterations), "fit-and-step iterations, >= 1"},
-  };
+  Options defaults;
+  OptionBinder binder(kName);
+  Declare(binder, defaults);
+  return binder.List();
 }
 
 void CeresSurrogate::SetOptions(const std::map<std::string, std::string>& options) {
   Options o = options_;
-  for (const auto& [key, value] : options) {
-    if (key == "initial_radius") {
-      o.initial_radius = ParseOptionDouble(kName, key, value);
-    } else if (key == "min_radius") {
-      o.min_radius = ParseOptionDouble(kName, key, value);
-    } else if (key == "design_size") {
-      o.design_size = ParseOptionInt(kName, key, value);
-    } else if (key == "loss") {
-      o.loss = ParseLoss(value);
-    } else if (key == "loss_scale") {
-      o.loss_scale = ParseOptionDouble(kName, key, value);
-    } else if (key == "shrink_factor") {
-      o.shrink_factor = ParseOptionDouble(kName, key, value);
-    } else if (key == "max_iterations") {
-      o.max_iterations = ParseOptionInt(kName, key, value);
-    } else {
-      std::string known;
-      for (const OptionInfo& info : OptionList()) known += (known.empty() ? "" : ", ") + info.name;
-      throw InvalidArgument(std::string(kName) + ": unknown option '" + key + "' (known: " +
-                            known + ")");
-    }
-  }
+  OptionBinder binder(kName);
+  Declare(binder, o);
+  binder.Set(options);
+  std::string why;
+  if (!o.IsValid(&why)) throw InvalidArgument(why);
   options_ = o;
 }
 
@@ -437,9 +429,9 @@ bool CeresSurrogate::IsValid(const Plant& plant, std::string* error) const {
   const int n = plant.dimension();
   if (options_.design_size > 0 && options_.design_size < n + 1) {
     if (error) {
-      *error = "CeresSurrogate::Options::design_size = " + std::to_string(options_.design_size) +
-               "; must be 0 (automatic) or >= n + 1 = " + std::to_string(n + 1) +
-               " for this plant";
+      *error = std::string(kName) +
+               " option design_size = " + std::to_string(options_.design_size) +
+               "; must be 0 (automatic) or >= n + 1 = " + std::to_string(n + 1) + " for this plant";
     }
     return false;
   }

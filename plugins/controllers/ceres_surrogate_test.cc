@@ -333,6 +333,14 @@ TEST(CeresSurrogateTest, RejectsBadOptionsWithClearMessages) {
   EXPECT_THROW(controller.SetOptions({{"radius", "0.1"}}), InvalidArgument);
   EXPECT_THROW(controller.SetOptions({{"loss", "l2"}}), InvalidArgument);
   EXPECT_THROW(controller.SetOptions({{"design_size", "many"}}), InvalidArgument);
+  // Out-of-range values are refused when they are set, naming the option and its range.
+  try {
+    controller.SetOptions({{"shrink_factor", "1"}});
+    ADD_FAILURE() << "shrink_factor = 1 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "ceres-surrogate option shrink_factor = 1; must be in (0, 1)");
+  }
+  EXPECT_THROW(controller.SetOptions({{"initial_radius", "0.0005"}}), InvalidArgument);  // < min.
   controller.SetOptions({{"loss", "cauchy"}, {"design_size", "2"}, {"initial_radius", "0.3"}});
   EXPECT_EQ(controller.options().loss, SurrogateLoss::kCauchy);
   EXPECT_EQ(controller.options().initial_radius, 0.3);

@@ -79,33 +79,79 @@ std::vector<double> DefaultEsFrequencies(int n) {
   return f;
 }
 
+void DeclareEsOptions(OptionBinder& b, EsOptions& o) {
+  b.Add("dither", &o.dither,
+        "dither amplitude [fraction of the box], (0, 0.5], >= one lattice step of every actuator; "
+        "auto = per actuator max(0.05, 1.5 lattice steps)")
+      .GreaterThan(0)
+      .AtMost(0.5)
+      .Note("of the box, or auto")
+      .Word("auto", 0.0);
+  b.Add("dither_min", &o.dither_min,
+        "smallest amplitude the decay reaches [box], (0, 0.5]; never below one lattice step")
+      .GreaterThan(0)
+      .AtMost(0.5)
+      .Note("of the box");
+  b.Add("dither_decay", &o.dither_decay,
+        "amplitude factor per period while the estimate is settled, (0, 1]; 1 = constant")
+      .GreaterThan(0)
+      .AtMost(1)
+      .Note("(factor per period, 1 = constant)");
+  b.Add("frequencies", &o.frequencies,
+        "dither frequency per actuator [fraction of Nyquist], comma-separated, each in (0, 1), "
+        "distinct and non-resonant; auto = 0.5 | 0.5,0.33 | 0.5,0.37,0.62 | 0.5,0.3,0.7,0.9 | ...")
+      .GreaterThan(0)
+      .LessThan(1)
+      .Note("(a fraction of the Nyquist rate; a sampled sine at 0 or 1 carries no dither)")
+      .Require(
+          [](const std::vector<double>& f) { return ResonanceMargin(f) >= kMinResonanceMargin; },
+          "must be distinct and non-resonant (margin >= " + Num(kMinResonanceMargin) +
+              "): no f_i may be near f_j, 2 f_j or f_j ± f_k (aliased)")
+      .Word("auto", {});
+  b.Add("highpass", &o.highpass,
+        "cut-off of the first-order high-pass on the cost [fraction of Nyquist], below every "
+        "dither frequency")
+      .GreaterThan(0)
+      .LessThan(1)
+      .Note("of the Nyquist rate");
+  b.Add("lowpass", &o.lowpass,
+        "cut-off of the first-order low-pass after demodulation [fraction of Nyquist], [0, 1); "
+        "0 = off")
+      .AtLeast(0)
+      .LessThan(1)
+      .Note("(0 = off)");
+  b.Add("gain", &o.gain,
+        "integrator gain, > 0; normalized: speed far from the optimum [dither amplitudes per "
+        "sample], stable below about 0.5; classic: box per unit of cost per sample")
+      .GreaterThan(0);
+  b.Add("normalize", &o.normalize,
+        "divide the demodulated cost by its running RMS (scale-free step) instead of classic ES");
+  b.Add("max_step", &o.max_step, "largest move of the estimate per sample [dither amplitudes]")
+      .GreaterThan(0)
+      .Note("(dither amplitudes)");
+  b.Add("tolerance", &o.tolerance,
+        "settled when the window-mean estimate moves less than max(tolerance, one lattice step) "
+        "[box] between consecutive windows, (0, 1)")
+      .GreaterThan(0)
+      .LessThan(1)
+      .Note("of the box");
+  b.Add("settle_periods", &o.settle_periods,
+        "window of the settling test [periods of the slowest dither], >= 1")
+      .AtLeast(1);
+  b.Add("warmup_periods", &o.warmup_periods,
+        "periods dithering around x0 before the integrator starts, >= 0")
+      .AtLeast(0);
+  b.Add("max_iterations", &o.max_iterations,
+        "samples (plant calls, memo hits included) per offline run, >= 1")
+      .AtLeast(1);
+}
+
 bool EsOptions::IsValid(std::string* error) const {
-  auto finite = [](double v) { return std::isfinite(v); };
-  if (!finite(dither) || dither < 0.0 || dither > 0.5) {
-    return Fail(error, "dither = " + Num(dither) + "; must be in (0, 0.5] of the box (0 = auto)");
-  }
-  if (!finite(dither_min) || dither_min <= 0.0 || dither_min > 0.5) {
-    return Fail(error, "dither_min = " + Num(dither_min) + "; must be in (0, 0.5] of the box");
-  }
-  if (!finite(dither_decay) || dither_decay <= 0.0 || dither_decay > 1.0) {
-    return Fail(error, "dither_decay = " + Num(dither_decay) +
-                           "; must be in (0, 1] (factor per period, 1 = constant)");
-  }
-  for (double f : frequencies) {
-    if (!finite(f) || f <= 0.0 || f >= 1.0) {
-      return Fail(error, "frequency " + Num(f) +
-                             " is outside (0, 1) (a fraction of the Nyquist rate; a sampled sine "
-                             "at 0 or 1 carries no dither)");
-    }
-  }
-  if (!frequencies.empty() && ResonanceMargin(frequencies) < kMinResonanceMargin) {
-    return Fail(error, "frequencies are resonant (margin " + Num(ResonanceMargin(frequencies)) +
-                           " < " + Num(kMinResonanceMargin) +
-                           "): no f_i may be near f_j, 2 f_j or f_j ± f_k (aliased)");
-  }
-  if (!finite(highpass) || highpass <= 0.0 || highpass >= 1.0) {
-    return Fail(error, "highpass = " + Num(highpass) + "; must be in (0, 1) of the Nyquist rate");
-  }
+  EsOptions copy = *this;
+  OptionBinder binder("es");
+  DeclareEsOptions(binder, copy);
+  if (!binder.Validate(error)) return false;
+  // Across options: the high-pass must keep the dither in the cost.
   if (!frequencies.empty()) {
     const double f_min = *std::min_element(frequencies.begin(), frequencies.end());
     if (highpass >= f_min) {
@@ -113,25 +159,6 @@ bool EsOptions::IsValid(std::string* error) const {
                              " is not below the lowest dither frequency " + Num(f_min) +
                              "; it would remove the dither from the cost");
     }
-  }
-  if (!finite(lowpass) || lowpass < 0.0 || lowpass >= 1.0) {
-    return Fail(error, "lowpass = " + Num(lowpass) + "; must be in [0, 1) (0 = off)");
-  }
-  if (!finite(gain) || gain <= 0.0) return Fail(error, "gain = " + Num(gain) + "; must be > 0");
-  if (!finite(max_step) || max_step <= 0.0) {
-    return Fail(error, "max_step = " + Num(max_step) + "; must be > 0 (dither amplitudes)");
-  }
-  if (!finite(tolerance) || tolerance <= 0.0 || tolerance >= 1.0) {
-    return Fail(error, "tolerance = " + Num(tolerance) + "; must be in (0, 1) of the box");
-  }
-  if (settle_periods < 1) {
-    return Fail(error, "settle_periods = " + std::to_string(settle_periods) + "; must be >= 1");
-  }
-  if (warmup_periods < 0) {
-    return Fail(error, "warmup_periods = " + std::to_string(warmup_periods) + "; must be >= 0");
-  }
-  if (max_iterations < 1) {
-    return Fail(error, "max_iterations = " + std::to_string(max_iterations) + "; must be >= 1");
   }
   return true;
 }

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "stereoloop/controller_options.h"
+
 namespace stereoloop::controllers {
 
 // Units: "box" is the normalised actuator range [0, 1]; frequencies are fractions of the Nyquist
@@ -63,8 +65,13 @@ struct EsOptions {
   // evaluation at the estimate comes on top.
   int max_iterations = 1000;
 
+  // The ranges of DeclareEsOptions, and highpass below every given frequency.
   bool IsValid(std::string* error) const;
 };
+
+// Declares every EsOptions field as a controller option on `options` (controller_options.h): the
+// one place that names, explains and bounds them.
+void DeclareEsOptions(OptionBinder& binder, EsOptions& options);
 
 // Built-in dither frequencies [Nyquist] for n actuators (n >= 1).
 std::vector<double> DefaultEsFrequencies(int n);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -26,19 +27,6 @@ std::string Join(const std::vector<double>& values) {
   for (double v : values) {
     if (!out.empty()) out += ',';
     out += Num(v);
-  }
-  return out;
-}
-
-std::vector<double> ParseFrequencies(const std::string& text) {
-  if (text == "auto") return {};
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(ParseOptionDouble(kName, "frequencies", item));
-  if (out.empty() || text.back() == ',') {
-    throw InvalidArgument(std::string(kName) + " option frequencies = '" + text +
-                          "': expected a comma-separated list such as 0.5,0.33, or auto");
   }
   return out;
 }
@@ -71,98 +59,31 @@ ExtremumSeeking::Options ExtremumSeeking::PaperPreset() {
   return o;
 }
 
+namespace {
+
+// The preset, then every EsOptions field (es_core.cc).
+void Declare(OptionBinder& b, ExtremumSeeking::Options& o) {
+  b.AddPreset("preset", &o,
+              {{"default", ExtremumSeeking::Options()}, {"paper", ExtremumSeeking::PaperPreset()}},
+              "paper = the paper's SISO settings (docs/controllers.md), applied before the other "
+              "keys; default = the defaults below");
+  DeclareEsOptions(b, o);
+}
+
+}  // namespace
+
 std::vector<OptionInfo> ExtremumSeeking::OptionList() const {
-  const Options d;
-  return {
-      {"preset", "default",
-       "paper = the paper's SISO settings (docs/controllers.md), applied before the other keys; "
-       "default = the defaults below"},
-      {"dither", "auto",
-       "dither amplitude [fraction of the box], (0, 0.5], >= one lattice step of every actuator; "
-       "auto = per actuator max(0.05, 1.5 lattice steps)"},
-      {"dither_min", Num(d.dither_min),
-       "smallest amplitude the decay reaches [box], (0, 0.5]; never below one lattice step"},
-      {"dither_decay", Num(d.dither_decay),
-       "amplitude factor per period while the estimate is settled, (0, 1]; 1 = constant"},
-      {"frequencies", "auto",
-       "dither frequency per actuator [fraction of Nyquist], comma-separated, each in (0, 1), "
-       "distinct and non-resonant; auto = 0.5 | 0.5,0.33 | 0.5,0.37,0.62 | 0.5,0.3,0.7,0.9 | ..."},
-      {"highpass", Num(d.highpass),
-       "cut-off of the first-order high-pass on the cost [fraction of Nyquist], below every "
-       "dither frequency"},
-      {"lowpass", Num(d.lowpass),
-       "cut-off of the first-order low-pass after demodulation [fraction of Nyquist], [0, 1); "
-       "0 = off"},
-      {"gain", Num(d.gain),
-       "integrator gain, > 0; normalized: speed far from the optimum [dither amplitudes per "
-       "sample], stable below about 0.5; classic: box per unit of cost per sample"},
-      {"normalize", d.normalize ? "true" : "false",
-       "divide the demodulated cost by its running RMS (scale-free step) instead of classic ES"},
-      {"max_step", Num(d.max_step), "largest move of the estimate per sample [dither amplitudes]"},
-      {"tolerance", Num(d.tolerance),
-       "settled when the window-mean estimate moves less than max(tolerance, one lattice step) "
-       "[box] between consecutive windows, (0, 1)"},
-      {"settle_periods", std::to_string(d.settle_periods),
-       "window of the settling test [periods of the slowest dither], >= 1"},
-      {"warmup_periods", std::to_string(d.warmup_periods),
-       "periods dithering around x0 before the integrator starts, >= 0"},
-      {"max_iterations", std::to_string(d.max_iterations),
-       "samples (plant calls, memo hits included) per offline run, >= 1"},
-  };
+  Options defaults;
+  OptionBinder binder(kName);
+  Declare(binder, defaults);
+  return binder.List();
 }
 
 void ExtremumSeeking::SetOptions(const std::map<std::string, std::string>& options) {
   Options o = options_;
-  if (const auto it = options.find("preset"); it != options.end()) {
-    if (it->second == "paper") {
-      o = PaperPreset();
-    } else if (it->second == "default") {
-      o = Options();
-    } else {
-      throw InvalidArgument("es option preset = '" + it->second +
-                            "': known presets: default, paper");
-    }
-  }
-  for (const auto& [key, value] : options) {
-    if (key == "preset") continue;
-    if (key == "dither") {
-      o.dither = value == "auto" ? 0.0 : ParseOptionDouble(kName, key, value);
-      if (value != "auto" && o.dither == 0.0) {
-        throw InvalidArgument("es option dither = 0: must be > 0 (or auto)");
-      }
-    } else if (key == "dither_min") {
-      o.dither_min = ParseOptionDouble(kName, key, value);
-    } else if (key == "dither_decay") {
-      o.dither_decay = ParseOptionDouble(kName, key, value);
-    } else if (key == "frequencies") {
-      o.frequencies = ParseFrequencies(value);
-    } else if (key == "highpass") {
-      o.highpass = ParseOptionDouble(kName, key, value);
-    } else if (key == "lowpass") {
-      o.lowpass = ParseOptionDouble(kName, key, value);
-    } else if (key == "gain") {
-      o.gain = ParseOptionDouble(kName, key, value);
-    } else if (key == "normalize") {
-      o.normalize = ParseOptionBool(kName, key, value);
-    } else if (key == "max_step") {
-      o.max_step = ParseOptionDouble(kName, key, value);
-    } else if (key == "tolerance") {
-      o.tolerance = ParseOptionDouble(kName, key, value);
-    } else if (key == "settle_periods") {
-      o.settle_periods = ParseOptionInt(kName, key, value);
-    } else if (key == "warmup_periods") {
-      o.warmup_periods = ParseOptionInt(kName, key, value);
-    } else if (key == "max_iterations") {
-      o.max_iterations = ParseOptionInt(kName, key, value);
-    } else {
-      std::string known;
-      for (const auto& info : OptionList()) {
-        if (!known.empty()) known += ", ";
-        known += info.name;
-      }
-      throw InvalidArgument("es: unknown option '" + key + "' (known: " + known + ")");
-    }
-  }
+  OptionBinder binder(kName);
+  Declare(binder, o);
+  binder.Set(options);
   std::string why;
   if (!o.IsValid(&why)) throw InvalidArgument(why);
   options_ = o;

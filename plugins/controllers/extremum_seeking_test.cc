@@ -336,6 +336,12 @@ TEST(ExtremumSeekingTest, SetOptionsNamesUnknownKeysAndBadValues) {
   }
   EXPECT_THROW(es.SetOptions({{"gain", "fast"}}), InvalidArgument);
   EXPECT_THROW(es.SetOptions({{"gain", "-1"}}), InvalidArgument);
+  try {
+    es.SetOptions({{"dither", "0"}});
+    ADD_FAILURE() << "dither = 0 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "es option dither = 0; must be in (0, 0.5] of the box, or auto");
+  }
   EXPECT_THROW(es.SetOptions({{"normalize", "maybe"}}), InvalidArgument);
   EXPECT_THROW(es.SetOptions({{"frequencies", "0.5,"}}), InvalidArgument);
   EXPECT_THROW(es.SetOptions({{"preset", "fast"}}), InvalidArgument);

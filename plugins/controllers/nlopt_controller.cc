@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/objective.h"
 #include "stereoloop/registry.h"
@@ -346,31 +347,64 @@ std::vector<std::string> NloptAlgorithmNames() {
   return names;
 }
 
-bool NloptController::Options::IsValid(std::string* error) const {
-  std::string why;
-  if (!(initial_step > 0.0 && initial_step <= 1.0)) {
-    why = "initial_step = " + Number(initial_step) + "; must be in (0, 1] (normalised units)";
-  } else if (!(xtol_rel >= 0.0)) {
-    why = "xtol_rel = " + Number(xtol_rel) + "; must be >= 0 (0 = off)";
-  } else if (!(xtol_lattice >= 0.0)) {
-    why = "xtol_lattice = " + Number(xtol_lattice) + "; must be >= 0 lattice steps (0 = off)";
-  } else if (!(ftol_rel >= 0.0)) {
-    why = "ftol_rel = " + Number(ftol_rel) + "; must be >= 0 (0 = off)";
-  } else if (!(ftol_abs >= 0.0)) {
-    why = "ftol_abs = " + Number(ftol_abs) + "; must be >= 0 (0 = off)";
-  } else if (max_calls < 0) {
-    why = "max_calls = " + std::to_string(max_calls) + "; must be >= 0 (0 = automatic)";
-  } else if (population < 0) {
-    why = "population = " + std::to_string(population) + "; must be >= 0 (0 = NLopt's default)";
-  } else if (std::find(std::begin(kLocalNames), std::end(kLocalNames), local) ==
-             std::end(kLocalNames)) {
-    std::vector<std::string> known(std::begin(kLocalNames), std::end(kLocalNames));
-    why =
-        "local = '" + local + "'; must be a derivative-free local algorithm (" + Join(known) + ")";
+namespace {
+
+// Every option; those an algorithm does not take (by its traits) are left out.
+void Declare(OptionBinder& b, NloptController::Options& o, unsigned traits) {
+  if (traits & kLocalSearch) {
+    b.Add("initial_step", &o.initial_step,
+          "first step of the local search, normalised units in (0, 1]; raised per axis to one "
+          "lattice step")
+        .GreaterThan(0)
+        .AtMost(1)
+        .Note("(normalised units)");
   }
-  if (why.empty()) return true;
-  if (error) *error = why;
-  return false;
+  b.Add("xtol_rel", &o.xtol_rel,
+        "stop when a step moves x by less than this fraction of |x|, >= 0, 0 = off")
+      .AtLeast(0)
+      .Note("(0 = off)");
+  b.Add("xtol_lattice", &o.xtol_lattice,
+        "stop when a step moves x by less than this many lattice steps on every lattice axis, "
+        ">= 0, 0 = off")
+      .AtLeast(0)
+      .Note("lattice steps (0 = off)");
+  b.Add("ftol_rel", &o.ftol_rel,
+        "stop when a step changes the cost by less than this fraction, >= 0, 0 = off")
+      .AtLeast(0)
+      .Note("(0 = off)");
+  b.Add("ftol_abs", &o.ftol_abs,
+        "stop when a step changes the cost by less than this (cost units), >= 0, 0 = off")
+      .AtLeast(0)
+      .Note("(0 = off)");
+  b.Add("stopval", &o.stopval, "stop at the first cost <= this value; none = off")
+      .Word("none", std::nullopt)
+      .Word("off", std::nullopt);
+  b.Add("max_calls", &o.max_calls,
+        "objective calls including memo hits, >= 0; 0 = 20 x the plant's evaluation budget")
+      .AtLeast(0)
+      .Note("(0 = automatic)");
+  if (traits & kPopulation) {
+    b.Add("population", &o.population,
+          "population / random points per round, >= 0; 0 = NLopt's default")
+        .AtLeast(0)
+        .Note("(0 = NLopt's default)");
+  }
+  if (traits & kNeedsLocal) {
+    b.AddChoice("local", &o.local,
+                std::vector<std::string>(std::begin(kLocalNames), std::end(kLocalNames)),
+                "local optimiser: LN_BOBYQA, LN_COBYLA, LN_NELDERMEAD, LN_SBPLX, LN_PRAXIS, "
+                "LN_NEWUOA or LN_NEWUOA_BOUND");
+  }
+}
+
+}  // namespace
+
+bool NloptController::Options::IsValid(std::string* error) const {
+  // Every option is checked, whichever algorithm takes it.
+  Options copy = *this;
+  OptionBinder binder;
+  Declare(binder, copy, kLocalSearch | kPopulation | kNeedsLocal);
+  return binder.Validate(error);
 }
 
 NloptController::NloptController(const std::string& algorithm) : entry_(FindEntry(algorithm)) {
@@ -385,76 +419,19 @@ std::string NloptController::name() const {
 }
 
 std::vector<OptionInfo> NloptController::OptionList() const {
-  const Options d;
-  const unsigned traits = kAlgorithms[entry_].traits;
-  std::vector<OptionInfo> list;
-  if (traits & kLocalSearch) {
-    list.push_back({"initial_step", Number(d.initial_step),
-                    "first step of the local search, normalised units in (0, 1]; raised per "
-                    "axis to one lattice step"});
-  }
-  list.push_back({"xtol_rel", Number(d.xtol_rel),
-                  "stop when a step moves x by less than this fraction of |x|, >= 0, 0 = off"});
-  list.push_back({"xtol_lattice", Number(d.xtol_lattice),
-                  "stop when a step moves x by less than this many lattice steps on every "
-                  "lattice axis, >= 0, 0 = off"});
-  list.push_back({"ftol_rel", Number(d.ftol_rel),
-                  "stop when a step changes the cost by less than this fraction, >= 0, 0 = off"});
-  list.push_back({"ftol_abs", Number(d.ftol_abs),
-                  "stop when a step changes the cost by less than this (cost units), >= 0, "
-                  "0 = off"});
-  list.push_back({"stopval", "none", "stop at the first cost <= this value; none = off"});
-  list.push_back({"max_calls", "0",
-                  "objective calls including memo hits, >= 0; 0 = 20 x the plant's "
-                  "evaluation budget"});
-  if (traits & kPopulation) {
-    list.push_back(
-        {"population", "0", "population / random points per round, >= 0; 0 = NLopt's default"});
-  }
-  if (traits & kNeedsLocal) {
-    list.push_back({"local", d.local,
-                    "local optimiser: LN_BOBYQA, LN_COBYLA, LN_NELDERMEAD, LN_SBPLX, LN_PRAXIS, "
-                    "LN_NEWUOA or LN_NEWUOA_BOUND"});
-  }
-  return list;
+  Options defaults;
+  OptionBinder binder(name());
+  Declare(binder, defaults, kAlgorithms[entry_].traits);
+  return binder.List();
 }
 
 void NloptController::SetOptions(const std::map<std::string, std::string>& options) {
-  const std::string me = name();
-  std::vector<std::string> known;
-  for (const auto& info : OptionList()) known.push_back(info.name);
   Options o = options_;
-  for (const auto& [key, value] : options) {
-    if (std::find(known.begin(), known.end(), key) == known.end()) {
-      throw InvalidArgument("unknown option '" + key + "' of " + me + " (known: " + Join(known) +
-                            ")");
-    }
-    if (key == "initial_step") {
-      o.initial_step = ParseOptionDouble(me, key, value);
-    } else if (key == "xtol_rel") {
-      o.xtol_rel = ParseOptionDouble(me, key, value);
-    } else if (key == "xtol_lattice") {
-      o.xtol_lattice = ParseOptionDouble(me, key, value);
-    } else if (key == "ftol_rel") {
-      o.ftol_rel = ParseOptionDouble(me, key, value);
-    } else if (key == "ftol_abs") {
-      o.ftol_abs = ParseOptionDouble(me, key, value);
-    } else if (key == "stopval") {
-      if (value == "none" || value == "off") {
-        o.stopval.reset();
-      } else {
-        o.stopval = ParseOptionDouble(me, key, value);
-      }
-    } else if (key == "max_calls") {
-      o.max_calls = ParseOptionInt(me, key, value);
-    } else if (key == "population") {
-      o.population = ParseOptionInt(me, key, value);
-    } else if (key == "local") {
-      o.local = value;
-    }
-  }
+  OptionBinder binder(name());
+  Declare(binder, o, kAlgorithms[entry_].traits);
+  binder.Set(options);
   std::string why;
-  if (!o.IsValid(&why)) throw InvalidArgument(me + " option " + why);
+  if (!o.IsValid(&why)) throw InvalidArgument(name() + " option " + why);
   options_ = o;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -94,64 +95,49 @@ int NearestIndex(const std::vector<double>& values, double x) {
   return static_cast<int>((x - *below <= *it - x ? below : it) - values.begin());
 }
 
+void Declare(OptionBinder& b, SweepController::Options& o) {
+  b.Add("step", &o.step,
+        "lattice steps between grid points on lattice axes, >= 1 (1 = every legal value); one "
+        "value for all axes or a comma-separated list, one per actuator (e.g. 1,20)")
+      .AtLeast(1)
+      .Note("lattice step")
+      .Require([](const std::vector<int>& step) { return !step.empty(); },
+               "give one value for every axis or one per actuator (e.g. step=1,20)");
+  b.Add("points", &o.points, "grid points per real (continuous) axis, >= 2")
+      .AtLeast(2)
+      .Note("per real axis");
+  b.Add("refine", &o.refine,
+        "coarse-to-fine levels, >= 1 (1 = the plain grid); each level halves the spacing "
+        "around the best point")
+      .AtLeast(1)
+      .AtMost(30)
+      .Note("levels (1 = plain grid)");
+  b.Add("allow_partial", &o.allow_partial,
+        "if the grid exceeds the budget: true = evaluate what fits, coarse points first; "
+        "false = FAILURE");
+}
+
 }  // namespace
 
 bool SweepController::Options::IsValid(std::string* error) const {
-  std::string why;
-  if (step.empty()) {
-    why = "step is empty; give one value for every axis or one per actuator (e.g. step=1,20)";
-  } else if (const auto bad = std::find_if(step.begin(), step.end(), [](int k) { return k < 1; });
-             bad != step.end()) {
-    why = "step = " + std::to_string(*bad) + "; must be >= 1 lattice step";
-  } else if (points < 2) {
-    why = "points = " + std::to_string(points) + "; must be >= 2 per real axis";
-  } else if (refine < 1 || refine > 30) {
-    why = "refine = " + std::to_string(refine) + "; must be 1..30 levels (1 = plain grid)";
-  }
-  if (why.empty()) return true;
-  if (error) *error = why;
-  return false;
+  Options copy = *this;
+  OptionBinder binder;
+  Declare(binder, copy);
+  return binder.Validate(error);
 }
 
 std::vector<OptionInfo> SweepController::OptionList() const {
-  const Options d;
-  return {
-      {"step", std::to_string(d.step.front()),
-       "lattice steps between grid points on lattice axes, >= 1 (1 = every legal value); one "
-       "value for all axes or a comma-separated list, one per actuator (e.g. 1,20)"},
-      {"points", std::to_string(d.points), "grid points per real (continuous) axis, >= 2"},
-      {"refine", std::to_string(d.refine),
-       "coarse-to-fine levels, >= 1 (1 = the plain grid); each level halves the spacing "
-       "around the best point"},
-      {"allow_partial", d.allow_partial ? "true" : "false",
-       "if the grid exceeds the budget: true = evaluate what fits, coarse points first; "
-       "false = FAILURE"},
-  };
+  Options defaults;
+  OptionBinder binder(kName);
+  Declare(binder, defaults);
+  return binder.List();
 }
 
 void SweepController::SetOptions(const std::map<std::string, std::string>& options) {
   Options o = options_;
-  for (const auto& [key, value] : options) {
-    if (key == "step") {
-      o.step.clear();
-      std::size_t begin = 0;
-      while (true) {
-        const std::size_t comma = value.find(',', begin);
-        o.step.push_back(ParseOptionInt(kName, key, value.substr(begin, comma - begin)));
-        if (comma == std::string::npos) break;
-        begin = comma + 1;
-      }
-    } else if (key == "points") {
-      o.points = ParseOptionInt(kName, key, value);
-    } else if (key == "refine") {
-      o.refine = ParseOptionInt(kName, key, value);
-    } else if (key == "allow_partial") {
-      o.allow_partial = ParseOptionBool(kName, key, value);
-    } else {
-      throw InvalidArgument("unknown option '" + key +
-                            "' of sweep (known: step, points, refine, allow_partial)");
-    }
-  }
+  OptionBinder binder(kName);
+  Declare(binder, o);
+  binder.Set(options);
   std::string why;
   if (!o.IsValid(&why)) throw InvalidArgument(std::string(kName) + " option " + why);
   options_ = o;
