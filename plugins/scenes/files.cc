@@ -121,6 +121,10 @@ class FilesSource : public SceneSource {
     fs::path left = request.left, right = request.right, gt = request.gt, calib = request.calib;
     std::string name;
     if (left.empty() && right.empty() && !request.path.empty()) {
+      std::error_code ec;
+      if (!fs::is_directory(request.path, ec)) {
+        throw IoError("cannot open files folder '" + request.path.string() + "': no such folder");
+      }
       const auto pairs = FindPairs(request.path);
       if (pairs.size() != 1) {
         throw IoError("folder '" + request.path.string() + "' has " + std::to_string(pairs.size()) +
@@ -151,12 +155,7 @@ class FilesSource : public SceneSource {
     const bool colour =
         !pair.notes.empty() && pair.notes.back().find("colour") != std::string::npos;
     pair.right = ReadGrayImage(right, &pair.notes);
-    if (pair.right.size() != pair.left.size()) {
-      throw IoError("right image '" + right.string() + "' is " + std::to_string(pair.right.cols) +
-                    "x" + std::to_string(pair.right.rows) + " but left image '" + left.string() +
-                    "' is " + std::to_string(pair.left.cols) + "x" +
-                    std::to_string(pair.left.rows) + "; give a rectified pair of equal size");
-    }
+    RequireSameSize(pair.left, pair.right, left, right);
 
     if (!calib.empty()) {
       const Calibration c =

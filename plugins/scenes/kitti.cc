@@ -146,6 +146,7 @@ class KittiSource : public SceneSource {
     pair.name = std::string(is2015 ? "kitti2015/" : "kitti2012/") + frame;
     pair.left = ReadGrayImage(left_path, &pair.notes);
     pair.right = ReadGrayImage(right_path, &pair.notes);
+    RequireSameSize(pair.left, pair.right, left_path, right_path);
 
     LoadCalibration(dir, frame, *views, &pair);
 

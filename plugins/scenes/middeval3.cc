@@ -34,6 +34,7 @@ class MiddEval3Source : public SceneSource {
     pair.name = "middeval3/" + FolderName(dir);
     pair.left = ReadGrayImage(left_path, &pair.notes);
     pair.right = ReadGrayImage(right_path, &pair.notes);
+    RequireSameSize(pair.left, pair.right, left_path, right_path);
 
     const Calibration calib = ReadMiddEval3Calib(calib_path);
     if (calib.image_size && *calib.image_size != pair.left.size()) {

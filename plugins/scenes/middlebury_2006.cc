@@ -68,6 +68,7 @@ class Middlebury2006Source : public SceneSource {
     pair.name = std::string(is2005 ? "middlebury2005/" : "middlebury2006/") + scene;
     pair.left = ReadGrayImage(left_path, &pair.notes);
     pair.right = ReadGrayImage(right_path, &pair.notes);
+    RequireSameSize(pair.left, pair.right, left_path, right_path);
 
     if (!HasFile(dir, "disp1.png")) return pair;
     const double scale = GtScale(request, pair.left.cols, dir, &pair);

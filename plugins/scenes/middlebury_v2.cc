@@ -125,6 +125,7 @@ class MiddleburyV2Source : public SceneSource {
     pair.name = std::string("middlebury") + (known ? known->year : "2003") + "/" + scene;
     pair.left = ReadGrayImage(left_path, &pair.notes);
     pair.right = ReadGrayImage(*right_path, &pair.notes);
+    RequireSameSize(pair.left, pair.right, left_path, *right_path);
 
     const Info info = ReadInfo(dir);
     if (const auto gt_path = First(dir, naming->gt)) {

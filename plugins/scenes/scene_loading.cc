@@ -63,6 +63,16 @@ void RequireSize(const cv::Mat& image, cv::Size expected, const fs::path& file,
   throw IoError(os.str());
 }
 
+void RequireSameSize(const cv::Mat& left, const cv::Mat& right, const fs::path& left_file,
+                     const fs::path& right_file) {
+  if (left.size() == right.size()) return;
+  std::ostringstream os;
+  os << "right image '" << right_file.string() << "' is " << right.cols << "x" << right.rows
+     << " but left image '" << left_file.string() << "' is " << left.cols << "x" << left.rows
+     << "; give a rectified pair of equal size";
+  throw IoError(os.str());
+}
+
 GroundTruth GroundTruthFromCoded(const cv::Mat& coded, double scale) {
   GroundTruth gt;
   coded.convertTo(gt.disparity, CV_32F, 1.0 / scale);

@@ -34,6 +34,12 @@ std::string FolderName(const std::filesystem::path& dir);
 void RequireSize(const cv::Mat& image, cv::Size expected, const std::filesystem::path& file,
                  const std::string& what);
 
+// Throws IoError unless the right view has the left view's size: "right image 'file' is WxH but
+// left image 'file' is WxH; give a rectified pair of equal size".
+void RequireSameSize(const cv::Mat& left, const cv::Mat& right,
+                     const std::filesystem::path& left_file,
+                     const std::filesystem::path& right_file);
+
 // Ground truth from integer-coded disparities (8- or 16-bit, 0 = unknown): d = value / scale.
 GroundTruth GroundTruthFromCoded(const cv::Mat& coded, double scale);
 // Ground truth from float disparities [px]: unknown where the value is not finite or <= 0

@@ -4,7 +4,8 @@
 // f = 500 px, B = 0.12 m) the nearest surface is at Z = 1.05 m, so every disparity is below
 // 58 px and OpenCV block matching's default numDisparities = 64 covers the whole scene; the
 // background plane (Z = 1.97..2.56 m) lies at 23-31 px. The default horopter is the objects'
-// depth band Z = 0.95..1.6 m, i.e. 37.5..63.2 px.
+// depth band Z = 0.95..1.6 m, i.e. 37.5..63.2 px. The GT is exact disparities in pixels, so a
+// GT scale override (--gt-scale) is refused rather than ignored.
 #include "scenes/synthetic_scene.h"
 
 #include <cerrno>
@@ -19,10 +20,10 @@
 #include <utility>
 #include <vector>
 
-#include "stereoloop/text.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
+#include "stereoloop/text.h"
 
 namespace stereoloop::scenes {
 namespace {
@@ -186,6 +187,13 @@ namespace {
 class SyntheticSource : public SceneSource {
  public:
   StereoPair Load(const SceneRequest& request) const override {
+    // The GT is computed in pixels, not stored with a scale: an override could only be a
+    // mistake, and ignoring it would hide that.
+    if (request.gt_scale) {
+      throw InvalidArgument(
+          "synthetic: --gt-scale does not apply: the synthetic scene's ground "
+          "truth is exact, in pixels; drop --gt-scale (or gt_scale)");
+    }
     return MakeSyntheticPair(ParseSyntheticOptions(request.args), request.args);
   }
 };
