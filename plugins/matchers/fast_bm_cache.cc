@@ -2,6 +2,7 @@
 
 #include <tbb/task_arena.h>
 
+#include <atomic>
 #include <cstring>
 
 namespace stereoloop::matchers::fast_bm {
@@ -29,6 +30,21 @@ uint64_t HashImage(const cv::Mat& m, uint64_t h) {
   return lane[0];
 }
 
+// True when no cv::Mat outside the cached value refers to the pixels of `m`. OpenCV updates the
+// count atomically (CV_XADD) from whichever thread copies or releases a header; read it so too.
+bool OnlyHolder(const cv::Mat& m) {
+  return m.u == nullptr || std::atomic_ref<int>(m.u->refcount).load() <= 1;
+}
+
+// Whether a value's buffers may be reused. Results hand out views of stage 2's maps
+// (Disparity::value and uniqueness_margin are SearchResult::value and margin), which outlive the
+// cache entry: such a buffer must not be written again while a caller holds it.
+bool BuffersUnshared(const PrefilteredPair& p) { return OnlyHolder(p.left) && OnlyHolder(p.right); }
+bool BuffersUnshared(const SearchResult& r) {
+  return OnlyHolder(r.disparity16) && OnlyHolder(r.value) && OnlyHolder(r.best) &&
+         OnlyHolder(r.texture) && OnlyHolder(r.rejecting_ratio) && OnlyHolder(r.margin);
+}
+
 }  // namespace
 
 uint64_t HashPair(const cv::Mat& left, const cv::Mat& right) {
@@ -43,11 +59,12 @@ uint64_t HashPair(const cv::Mat& left, const cv::Mat& right) {
 
 template <typename Value>
 void OnceCache<Value>::EraseLocked(typename std::map<Key, Entry>::iterator it) {
-  // Only the map holds the slot (no caller is computing or reading it) and only the slot holds
-  // the value (no result refers to it): its buffers can be reused.
+  // Only the map holds the slot (no caller is computing or reading it), only the slot holds the
+  // value, and no map handed out shares its pixels: its buffers can be reused.
   const std::shared_ptr<Slot> slot = std::move(it->second.slot);
   entries_.erase(it);
-  if (slot.use_count() == 1 && slot->value && slot->value.use_count() == 1) {
+  if (slot.use_count() == 1 && slot->value && slot->value.use_count() == 1 &&
+      BuffersUnshared(*slot->value)) {
     spare_ = std::move(slot->value);
   }
 }

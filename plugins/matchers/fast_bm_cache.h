@@ -32,9 +32,10 @@ uint64_t HashPair(const cv::Mat& left, const cv::Mat& right);
 // tbb::collaborative_call_once and work on its parallel loops rather than block (so the first
 // evaluation of a TBB sweep computes its stages with every thread). The computation runs isolated
 // (tbb::this_task_arena::isolate), so a thread working on it never picks up another evaluation
-// that would wait for this very value. An evicted value that nobody holds any more is kept as a
-// spare and handed to the next computation, which reuses its buffers (cv::Mat::create keeps
-// memory of the right size): a new frame then costs no fresh pages.
+// that would wait for this very value. An evicted value that nobody holds any more (neither the
+// value nor a cv::Mat sharing its pixels, such as a Disparity's maps) is kept as a spare and handed
+// to the next computation, which reuses its buffers (cv::Mat::create keeps memory of the right
+// size): a new frame then costs no fresh pages.
 template <typename Value>
 class OnceCache {
  public:

@@ -61,6 +61,26 @@ TEST(OnceCacheTest, HandsAnUnheldEvictedValueToTheNextComputationAsSpare) {
   EXPECT_EQ(keep->left.at<uchar>(0, 0), 2);
 }
 
+TEST(OnceCacheTest, AnEvictedValueWhoseMapsAreStillHeldIsNoSpare) {
+  // A result may hold a view of a cached map (fast-bm's Disparity::value is stage 2's buffer):
+  // reusing that buffer would overwrite a result someone still reads.
+  Cache cache(1);
+  const cv::Mat held = cache
+                           .Get(
+                               {1}, [](const PrefilteredPair*) { return Value(1); }, nullptr)
+                           ->left;
+  bool spare_given = false;
+  cache.Get(
+      {2},
+      [&spare_given](const PrefilteredPair* spare) {
+        spare_given = spare != nullptr;
+        return Value(2);
+      },
+      nullptr);
+  EXPECT_FALSE(spare_given);
+  EXPECT_EQ(held.at<uchar>(0, 0), 1);
+}
+
 TEST(OnceCacheTest, AFailedComputationLeavesNoEntryAndRethrows) {
   Cache cache(2);
   EXPECT_THROW(
