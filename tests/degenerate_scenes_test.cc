@@ -117,25 +117,34 @@ void ExpectDefinedOrReason(const std::string& where, const std::string& metric,
 // Parameter sets every matcher is run at: the test's defaults, and the loosest decisions (no
 // texture threshold, no uniqueness test), under which a constant image is matched everywhere at
 // the first disparity of the search and many metrics see ties and zeros.
-std::vector<ParameterSet> ParameterSets(const std::string& matcher) {
+// Names the matcher's spec does not know are left out, so every registered matcher runs.
+std::vector<ParameterSet> ParameterSets(const std::string& matcher, const ParameterSpec& spec) {
   ParameterSet base = {{"numDisparities", 16}, {"blockSize", 9}};
   if (matcher == "opencv-sgbm") base["blockSize"] = 5;
   ParameterSet loose = base;
   loose["uniquenessRatio"] = 0;
-  if (matcher != "opencv-sgbm") loose["textureThreshold"] = 0;
-  return {base, loose};
+  loose["textureThreshold"] = 0;
+  std::vector<ParameterSet> sets = {base, loose};
+  for (ParameterSet& set : sets) {
+    std::erase_if(set, [&](const auto& entry) { return spec.Find(entry.first) == nullptr; });
+  }
+  return sets;
 }
 
-const std::vector<std::string> kMatchers = {"opencv-bm", "fast-bm", "opencv-sgbm"};
+// Every registered matcher (opencv-bm, fast-bm, opencv-sgbm, and any that registers later).
+std::vector<std::string> MatcherNames() { return MatcherRegistry::Instance().Names(); }
 
 // ---- the library: metrics, objective, controllers --------------------------------------------
 
 TEST(DegenerateSceneTest, EveryMetricIsANumberOrUndefinedWithAReason) {
   for (const SceneCase& scene : Scenes()) {
     const StereoPair pair = PairOf(scene);
-    for (const std::string& name : kMatchers) {
+    for (const std::string& name : MatcherNames()) {
       const auto matcher = MatcherRegistry::Instance().Create(name);
-      const std::vector<ParameterSet> sets = ParameterSets(name);
+      const std::vector<ParameterSet> sets = ParameterSets(name, matcher->Spec());
+      // A texture threshold is what leaves a textureless scene without disparities; SGBM has
+      // none and fills such images from its smoothness terms.
+      const bool texture_test = matcher->Spec().Find("textureThreshold") != nullptr;
       for (std::size_t k = 0; k < sets.size(); ++k) {
         const std::string where = scene.name + " " + name + " set " + std::to_string(k) + ":";
         Disparity disparity = matcher->Compute(pair, sets[k]);
@@ -152,7 +161,7 @@ TEST(DegenerateSceneTest, EveryMetricIsANumberOrUndefinedWithAReason) {
         // Counts and shares of the fixed ROI are always defined; zero is a value.
         EXPECT_TRUE(by_name["density"].defined()) << where;
         EXPECT_TRUE(by_name["voxel-count"].defined()) << where;
-        if (k == 0 && scene.textureless && name != "opencv-sgbm") {
+        if (k == 0 && scene.textureless && texture_test) {
           // No texture, no disparity: the share metrics have no pixel to count over.
           EXPECT_EQ(by_name["density"].value, 0.0) << where;
           EXPECT_EQ(by_name["voxel-count"].value, 0.0) << where;

@@ -1,5 +1,7 @@
 // Tests of the opencv-bm and opencv-sgbm adapters against cv::StereoBM / cv::StereoSGBM used
-// directly on the same synthetic pair.
+// directly on the same synthetic pair. What every matcher must do (domains enforced before
+// OpenCV, bad pairs rejected, determinism, independent clones) is checked for every registered
+// matcher by the conformance suite, tests/matcher_conformance_test.cc.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -8,7 +10,6 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
-#include <thread>
 
 #include "matchers/opencv_common.h"
 #include "stereoloop/error.h"
@@ -181,12 +182,12 @@ TEST(OpenCvSgbm, DefaultsAreThoseOfAFreshStereoSgbm) {
   }
 }
 
-TEST(OpenCvMatchers, EveryParameterHasHelpAndABox) {
+// Help and a box for every parameter are checked for every matcher by the conformance suite
+// (tests/matcher_conformance_test.cc); OpenCV's setters take ints only.
+TEST(OpenCvMatchers, EveryParameterIsIntegral) {
   for (const std::string name : {"opencv-bm", "opencv-sgbm"}) {
     for (const Parameter& p : Create(name)->Spec().parameters()) {
-      EXPECT_FALSE(p.help.empty()) << name << " " << p.name;
-      EXPECT_TRUE(p.IsIntegral()) << name << " " << p.name;  // OpenCV takes ints only.
-      EXPECT_GT(p.LatticeSize(), 1) << name << " " << p.name;
+      EXPECT_TRUE(p.IsIntegral()) << name << " " << p.name;
     }
   }
 }
@@ -374,23 +375,6 @@ TEST(OpenCvSgbm, DomainErrorsNameTheRule) {
   EXPECT_THAT(Message(compute({{"x", 1}})), HasSubstr("unknown parameter 'x' of opencv-sgbm"));
 }
 
-TEST(OpenCvMatchers, RejectsPairsOpenCvCannotMatch) {
-  const StereoPair good = MakeSyntheticPair();
-  for (const std::string name : {"opencv-bm", "opencv-sgbm"}) {
-    auto matcher = Create(name);
-    StereoPair colour = good;
-    cv::cvtColor(good.left, colour.left, cv::COLOR_GRAY2BGR);
-    cv::cvtColor(good.right, colour.right, cv::COLOR_GRAY2BGR);
-    EXPECT_THAT(Message([&] { matcher->Compute(colour, {}); }), HasSubstr("8-bit grey"));
-    StereoPair sizes = good;
-    sizes.right = good.right(cv::Rect(0, 0, 150, 120)).clone();
-    EXPECT_THAT(Message([&] { matcher->Compute(sizes, {}); }),
-                HasSubstr("the left image is 160x120 but the right one is 150x120"));
-    StereoPair empty;
-    EXPECT_THROW(matcher->Compute(empty, {}), InvalidArgument);
-  }
-}
-
 // The width rule is exactly OpenCV's limit: at the minimum width BM writes every pixel and finds
 // a disparity somewhere; one pixel narrower it writes nothing useful (or nothing at all).
 TEST(OpenCvBm, WidthRuleIsOpenCvsLimit) {
@@ -482,50 +466,6 @@ TEST(OpenCvBm, NoSpuriousDisparitiesLeftOfTheValidRegion) {
   }
 }
 
-// ---- instances -----------------------------------------------------------------------------
-
-TEST(OpenCvMatchers, ComputeForgetsThePreviousCallsParameters) {
-  const StereoPair pair = MakeSyntheticPair();
-  for (const std::string name : {"opencv-bm", "opencv-sgbm"}) {
-    auto used = Create(name);
-    auto fresh = Create(name);
-    used->Compute(pair, {{"blockSize", 11},
-                         {"minDisparity", 2},
-                         {"uniquenessRatio", 40},
-                         {"speckleWindowSize", 50},
-                         {"numDisparities", 48}});
-    EXPECT_TRUE(Same(used->Compute(pair, {}), fresh->Compute(pair, {}))) << name;
-  }
-}
-
-TEST(OpenCvMatchers, ClonesAreIndependent) {
-  const StereoPair pair = MakeSyntheticPair();
-  for (const std::string name : {"opencv-bm", "opencv-sgbm"}) {
-    const ParameterSet a = {{"blockSize", 9}, {"numDisparities", 32}};
-    const ParameterSet b = {{"blockSize", 15}, {"minDisparity", 2}, {"uniquenessRatio", 30}};
-    auto original = Create(name);
-    const Disparity expected_a = original->Compute(pair, a);
-    auto clone = original->Clone();
-    ASSERT_NE(clone.get(), original.get());
-    EXPECT_EQ(&clone->Spec(), &original->Spec());
-    const Disparity expected_b = clone->Compute(pair, b);
-    ASSERT_FALSE(Same(expected_a, expected_b)) << name;
-
-    // Interleaved and concurrent use of the two instances changes nothing.
-    std::vector<bool> ok_a, ok_b;
-    std::thread ta([&] {
-      for (int i = 0; i < 4; ++i) ok_a.push_back(Same(original->Compute(pair, a), expected_a));
-    });
-    std::thread tb([&] {
-      for (int i = 0; i < 4; ++i) ok_b.push_back(Same(clone->Compute(pair, b), expected_b));
-    });
-    ta.join();
-    tb.join();
-    EXPECT_EQ(ok_a, std::vector<bool>(4, true)) << name;
-    EXPECT_EQ(ok_b, std::vector<bool>(4, true)) << name;
-  }
-}
-
 // ---- failures ------------------------------------------------------------------------------
 
 TEST(OpenCvMatchers, ComputeErrorCarriesTheParameterValues) {
@@ -539,53 +479,6 @@ TEST(OpenCvMatchers, ComputeErrorCarriesTheParameterValues) {
             "preFilterType=XSOBEL preFilterSize=9 preFilterCap=31 textureThreshold=10 "
             "uniquenessRatio=15: OpenCV(4.6.0) boom");
 }
-
-// Random parameter vectors, some outside their domains, on images of random small sizes: each
-// call either computes or throws InvalidArgument / NotFound. OpenCV never sees a vector it would
-// reject, mis-handle (BM leaving the output unwritten) or die on (SGBM_3WAY terminating the
-// process), and never throws for a vector the spec accepts.
-void CheckNothingInvalidReachesOpenCv(const std::string& name) {
-  auto matcher = Create(name);
-  const ParameterSpec& spec = matcher->Spec();
-  cv::RNG rng(99);
-  int computed = 0, rejected = 0;
-  const int kTrials = 1000;
-  for (int trial = 0; trial < kTrials; ++trial) {
-    const cv::Size size(rng.uniform(4, 320), rng.uniform(2, 120));
-    const StereoPair pair = MakeSyntheticPair(size, trial);
-    ParameterSet v;
-    for (const Parameter& p : spec.parameters()) {
-      const double span = p.hi - p.lo;
-      if (rng.uniform(0.0, 1.0) < 0.03) {
-        v[p.name] = rng.uniform(p.lo - span, p.hi + span);  // Usually illegal.
-      } else {
-        // Stay near the default mostly, so that the search range often fits the small images.
-        const double u = rng.uniform(0.0, 1.0);
-        const double target = rng.uniform(p.lo, p.hi);
-        v[p.name] = p.Snap(p.default_value + (target - p.default_value) * u * u * u * u);
-      }
-    }
-    try {
-      const Disparity d = matcher->Compute(pair, v);
-      EXPECT_EQ(d.size(), size);
-      EXPECT_TRUE(spec.Validate(v, size, nullptr));
-      ++computed;
-    } catch (const InvalidArgument&) {
-      EXPECT_FALSE(spec.Validate(v, size, nullptr));
-      ++rejected;
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << name << " " << SizeText(size) << " " << FormatParameters(spec, v) << ": "
-                    << e.what();
-    }
-  }
-  // Both outcomes were exercised.
-  EXPECT_GT(computed, kTrials / 5) << name;
-  EXPECT_GT(rejected, kTrials / 10) << name;
-}
-
-TEST(OpenCvBm, NothingInvalidReachesOpenCv) { CheckNothingInvalidReachesOpenCv("opencv-bm"); }
-
-TEST(OpenCvSgbm, NothingInvalidReachesOpenCv) { CheckNothingInvalidReachesOpenCv("opencv-sgbm"); }
 
 }  // namespace
 }  // namespace stereoloop::matchers
