@@ -1,5 +1,12 @@
 # One test binary for the unit tests that sit beside the code (foo_test.cc next to foo.cc) and the
 # end-to-end tests in this folder.
+#
+# The conformance suites, one per plugin kind, are parameterised over every registered name, so a
+# new plugin is tested the moment it registers: controller_conformance_test.cc,
+# matcher_conformance_test.cc and scene_source_conformance_test.cc. The glob below compiles them
+# with the rest, and gtest_discover_tests registers each instantiated case with ctest
+# (Every/ControllerContract.*, Every/MatcherContract.*, Every/SceneSourceContract.*,
+# Every/FolderSourceContract.*).
 include(GoogleTest)
 
 file(GLOB STEREOLOOP_TEST_SOURCES CONFIGURE_DEPENDS
