@@ -79,6 +79,11 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 
+# The plotting scripts (plots/) are installed in PREFIX/share/stereoloop/plots; the plot runner
+# (apps/stereoloop/plot.cc) finds them relative to the installed libstereoloop.so.
+include(GNUInstallDirs)
+set(STEREOLOOP_INSTALL_PLOTDIR "${CMAKE_INSTALL_DATADIR}/stereoloop/plots")
+
 add_subdirectory(libcore)
 add_subdirectory(plugins)
 add_subdirectory(apps/stereoloop)

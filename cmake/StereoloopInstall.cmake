@@ -6,6 +6,9 @@
 #                                                         to libstereoloop.so
 #   PREFIX/include/stereoloop/*.h                         the public headers
 #   PREFIX/bin/stereoloop                                 the CLI
+#   PREFIX/share/stereoloop/plots/*.py                    the plotting scripts (plots/), found
+#                                                         by the CLI and the Python module
+#                                                         relative to libstereoloop.so
 #   PREFIX/lib/cmake/stereoloop/                          stereoloopConfig.cmake (+ version, targets)
 #   PREFIX/lib/pkgconfig/stereoloop.pc                    for pkg-config users
 #
@@ -29,6 +32,8 @@ install(DIRECTORY "${PROJECT_SOURCE_DIR}/libcore/include/stereoloop"
 install(TARGETS stereoloop_builtins_module
   LIBRARY DESTINATION ${STEREOLOOP_INSTALL_PLUGINDIR} COMPONENT runtime)
 install(TARGETS stereoloop_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/plots/" DESTINATION ${STEREOLOOP_INSTALL_PLOTDIR}
+  COMPONENT runtime FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 
 # The exported target is called stereoloop::core, as in the build tree.
 set_target_properties(stereoloop_core PROPERTIES EXPORT_NAME core)

@@ -2,8 +2,9 @@
 # pybind11 are present (scripts/setup installs python3-dev, python3-numpy, pybind11-dev).
 #
 # In the build tree it lands in <build>/python (PYTHONPATH=<build>/python); installed, in
-# <prefix>/lib/python3/dist-packages. It links only stereoloop::core and gets the built-in plugins
-# from the plugin folder next to libstereoloop.so (LoadDefaultPluginModules).
+# <prefix>/lib/python3/dist-packages. It links only stereoloop::core (and the static plot runner)
+# and gets the built-in plugins from the plugin folder next to libstereoloop.so
+# (LoadDefaultPluginModules), the plotting scripts from share/stereoloop/plots.
 option(STEREOLOOP_BUILD_PYTHON "Build the Python module (needs Python 3 dev, numpy, pybind11)" ON)
 if(NOT STEREOLOOP_BUILD_PYTHON)
   return()
@@ -30,7 +31,8 @@ message(STATUS "stereoloop: Python module for ${Python3_EXECUTABLE} (${Python3_V
 set(STEREOLOOP_PYTHON_EXECUTABLE "${Python3_EXECUTABLE}" CACHE INTERNAL "")
 
 pybind11_add_module(stereoloop_python MODULE stereoloop_py.cc)
-target_link_libraries(stereoloop_python PRIVATE stereoloop::core OpenCV::imgproc)
+# stereoloop_plot: the CLI's plot runner (apps/stereoloop/plot.h), for plot() and plots_dir().
+target_link_libraries(stereoloop_python PRIVATE stereoloop::core stereoloop_plot OpenCV::imgproc)
 target_compile_definitions(stereoloop_python PRIVATE STEREOLOOP_VERSION="${PROJECT_VERSION}")
 set_target_properties(stereoloop_python PROPERTIES
   OUTPUT_NAME stereoloop

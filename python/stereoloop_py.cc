@@ -6,13 +6,19 @@
 // there is none. stereoloop's exceptions arrive as Python exceptions with the library's message:
 // stereoloop.Error (RuntimeError) and its subclasses InvalidArgument (also ValueError), NotFound
 // (also LookupError), IoError (also OSError), ComputeError.
+//
+// Plots run the CLI's plotting scripts (plots/*.py) through the CLI's plot runner (plot.h), so
+// that `stereoloop.plot("sweep", ...)` draws what `stereoloop sweep` draws.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -20,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "plot.h"
 #include "stereoloop/sequence.h"
 #include "stereoloop/stereoloop.h"
 
@@ -433,6 +440,52 @@ py::dict FrameDict(const AdaptiveMatcher& m, const AdaptiveFrame& f) {
                   "adaptation_ms"_a = f.adaptation_ms, "total_ms"_a = f.total_ms);
 }
 
+// A plotting script's options from keyword arguments: name_x=v is --name-x=v; True is --name-x
+// alone, False and None leave it out; a list repeats the option per item, an item that is itself
+// a list or tuple gives the option with several values (--metric NAME UNIT DIRECTION).
+std::vector<std::string> PlotArguments(const py::kwargs& options) {
+  std::vector<std::string> args;
+  for (const auto& [key, value] : options) {
+    std::string name = "--" + py::cast<std::string>(key);
+    std::replace(name.begin() + 2, name.end(), '_', '-');
+    if (value.is_none() || (py::isinstance<py::bool_>(value) && !value.cast<bool>())) continue;
+    if (py::isinstance<py::bool_>(value)) {
+      args.push_back(name);
+    } else if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+      for (const auto& item : value) {
+        if (py::isinstance<py::list>(item) || py::isinstance<py::tuple>(item)) {
+          args.push_back(name);
+          for (const auto& part : item) args.push_back(py::str(part));
+        } else {
+          args.push_back(name + "=" + std::string(py::str(item)));
+        }
+      }
+    } else {
+      args.push_back(name + "=" + std::string(py::str(value)));
+    }
+  }
+  return args;
+}
+
+std::string Plot(const std::string& kind, const std::filesystem::path& input,
+                 const std::filesystem::path& output, const py::kwargs& options) {
+  const std::vector<std::string> kinds = cli::PlotNames();
+  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
+    std::string known;
+    for (const auto& k : kinds) known += (known.empty() ? "" : ", ") + k;
+    throw NotFound("unknown plot '" + kind + "' (known: " + (known.empty() ? "none" : known) +
+                   "; scripts in '" + cli::PlotsFolder().string() + "')");
+  }
+  const std::vector<std::string> args = PlotArguments(options);
+  std::string why;
+  {
+    py::gil_scoped_release release;
+    why = cli::RunPlot(kind, input, output, args);
+  }
+  if (!why.empty()) throw Error("no " + output.filename().string() + ": " + why);
+  return output.string();
+}
+
 }  // namespace
 
 }  // namespace stereoloop::python
@@ -535,6 +588,23 @@ PYBIND11_MODULE(stereoloop, m) {
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune'. actuators: "
         "{name: (lo, hi) or None} or ['name=lo:hi']; default uniquenessRatio. Returns the "
         "content of result.json as a dict, plus 'trace' (one entry per plant call).");
+
+  m.def(
+      "plots_dir", [] { return cli::PlotsFolder().string(); },
+      "The folder of the plotting scripts (NAME.py, one per plot kind) that the stereoloop "
+      "command line runs: $STEREOLOOP_PLOTS, else plots/ of the source tree (from a build "
+      "tree), else PREFIX/share/stereoloop/plots.");
+  m.def("plot", &Plot, "kind"_a, "input"_a, "output"_a,
+        "Draws a plot as the command line does, with the script plots_dir()/KIND.py: 'sweep', "
+        "'convergence', 'track', 'compare_per_scene', 'compare_convergence', "
+        "'compare_io_curves', 'compare_pareto'. input: the data file (sweep.csv, trace.csv, "
+        "track.csv, plot_data.json); output: the PNG (written atomically). Keyword arguments "
+        "are the script's options (`python3 KIND.py --help`): title='T' is --title=T, "
+        "degenerate_cost=1e3 is --degenerate-cost=1000.0, actuator=['a', 'b'] repeats "
+        "--actuator, metric=[('p8-entropy', 'bits', 'minimize')] gives --metric with three "
+        "values, True a bare flag. Returns output; raises stereoloop.Error saying why when "
+        "there is no plot (no Python or matplotlib for the interpreter, $STEREOLOOP_PYTHON "
+        "else /usr/bin/python3; a failing script) and NotFound for an unknown kind.");
 
   py::class_<AdaptiveMatcher>(m, "AdaptiveMatcher",
                               "The tuned or self-tuning matcher, one compute() per frame. Not "

@@ -4,16 +4,29 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdlib>
 #include <cstring>
 #include <system_error>
 
-#include <nlohmann/json.hpp>
-
-#include "metric_selection.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
+#include "stereoloop/plugin_module.h"
+
+// Where the scripts are (compile definitions of the build; see PlotsFolder() in plot.h): the
+// source tree's plots/, the build tree's library folder, and the installed scripts' folder
+// relative to the installed library's.
+#ifndef STEREOLOOP_SOURCE_PLOTS_DIR
+#define STEREOLOOP_SOURCE_PLOTS_DIR ""
+#endif
+#ifndef STEREOLOOP_BUILD_LIBRARY_DIR
+#define STEREOLOOP_BUILD_LIBRARY_DIR ""
+#endif
+#ifndef STEREOLOOP_INSTALLED_PLOTS_DIR
+#define STEREOLOOP_INSTALLED_PLOTS_DIR "../share/stereoloop/plots"
+#endif
 
 extern char** environ;
 
@@ -22,152 +35,6 @@ namespace fs = std::filesystem;
 namespace stereoloop::cli {
 
 namespace {
-
-// What every plotting script starts with, prepended by RunPlotScript: the imports (exit 3 when
-// matplotlib cannot be imported), the arguments (CSV path, PNG path, spec JSON) and number(),
-// which reads an empty or non-numeric cell (an undefined metric) as NaN.
-constexpr const char* kPlotPreamble = R"PY(
-import csv, json, math, sys
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError as error:
-    sys.stderr.write("matplotlib is not available: %s\n" % error)
-    sys.exit(3)
-
-csv_path, png_path, spec = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
-
-def number(text):
-    try:
-        return float(text)
-    except ValueError:
-        return math.nan
-)PY";
-
-// argv: CSV path, PNG path, JSON {"actuators": n, "metrics": [{name, unit, direction}], "title"}.
-constexpr const char* kSweepPlotScript = R"PY(
-n_act = spec["actuators"]
-with open(csv_path, newline="") as f:
-    table = list(csv.reader(f))
-header, rows = table[0], table[1:]
-
-x_name, others = header[0], header[1:n_act]
-groups = {}
-for row in rows:
-    groups.setdefault(tuple(row[1:n_act]), []).append(row)
-keys = sorted(groups, key=lambda k: [number(v) for v in k])
-
-metrics = [m for m in spec["metrics"] if m["name"] in header]
-if not metrics:
-    sys.stderr.write("no metric column to plot\n")
-    sys.exit(4)
-cols = min(3, len(metrics))
-nrows = (len(metrics) + cols - 1) // cols
-fig, axes = plt.subplots(nrows, cols, figsize=(4.8 * cols, 3.6 * nrows), squeeze=False)
-for i, m in enumerate(metrics):
-    ax = axes[i // cols][i % cols]
-    j = header.index(m["name"])
-    for key in keys:
-        pts = sorted((number(r[0]), number(r[j])) for r in groups[key])
-        label = ", ".join("%s=%s" % kv for kv in zip(others, key)) or None
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", markersize=3, label=label)
-    finite = [(number(r[0]), number(r[j])) for r in rows if math.isfinite(number(r[j]))]
-    if finite:
-        pick = max if m["direction"] == "maximize" else min
-        bx, by = pick(finite, key=lambda p: p[1])
-        ax.plot([bx], [by], marker="*", color="black", markersize=11, linestyle="none",
-                label="best")
-    better = "higher" if m["direction"] == "maximize" else "lower"
-    unit = " [%s]" % m["unit"] if m["unit"] else ""
-    ax.set_title(m["name"], fontsize=10)
-    ax.set_xlabel(x_name)
-    ax.set_ylabel("%s%s (%s is better)" % (m["name"], unit, better), fontsize=8)
-    ax.grid(alpha=0.3)
-    if len(keys) <= 10:
-        ax.legend(fontsize=7)
-for k in range(len(metrics), nrows * cols):
-    axes[k // cols][k % cols].axis("off")
-fig.suptitle(spec["title"], fontsize=11)
-fig.tight_layout()
-fig.savefig(png_path, dpi=110)
-)PY";
-
-// argv: trace.csv, PNG path, JSON {"title", "degenerate_cost"}. Cost and best cost so far against
-// the evaluation index; degenerate costs sit on a band at the top so they do not squash the axis.
-constexpr const char* kConvergencePlotScript = R"PY(
-with open(csv_path, newline="") as f:
-    rows = list(csv.DictReader(f))
-if not rows:
-    sys.stderr.write("the trace is empty\n")
-    sys.exit(4)
-bad = 0.5 * spec["degenerate_cost"]
-idx = [int(r["index"]) for r in rows]
-cost = [float(r["cost"]) for r in rows]
-cached = [r["cached"] == "1" for r in rows]
-regular = [c for c in cost if c < bad]
-lo, hi = (min(regular), max(regular)) if regular else (0.0, 1.0)
-pad = 0.08 * (hi - lo) if hi > lo else 0.1 * max(1.0, abs(hi))
-top = hi + 3 * pad
-best, run = [], math.inf
-for c in cost:
-    run = min(run, c)
-    best.append(min(run, top))
-fig, ax = plt.subplots(figsize=(7.5, 4.2))
-shown = [min(c, top) for c in cost]
-mx = [i for i, k in zip(idx, cached) if not k]
-my = [c for c, k in zip(shown, cached) if not k]
-ax.plot(mx, my, "o", markersize=3.5, color="tab:blue", alpha=0.7, label="cost (measured)")
-cx = [i for i, k in zip(idx, cached) if k]
-cy = [c for c, k in zip(shown, cached) if k]
-if cx:
-    ax.plot(cx, cy, "o", markersize=3.5, mfc="none", color="tab:gray", label="cost (memo hit)")
-dx = [i for i, c in zip(idx, cost) if c >= bad]
-if dx:
-    ax.plot(dx, [top] * len(dx), "x", color="tab:red", label="degenerate (cost %g)"
-            % spec["degenerate_cost"])
-ax.step(idx, best, where="post", color="black", linewidth=1.5, label="best so far")
-ax.set_ylim(lo - pad, top + pad)
-ax.set_xlabel("evaluation (plant call)")
-ax.set_ylabel("cost (lower is better)")
-ax.grid(alpha=0.3)
-ax.legend(fontsize=8)
-ax.set_title(spec["title"], fontsize=10)
-fig.tight_layout()
-fig.savefig(png_path, dpi=110)
-)PY";
-
-// argv: track.csv, PNG path, JSON {"title", "actuators", "gt_metric", "degenerate_cost"}. One
-// panel per actuator, one for the cost and one for the GT metric, each closed loop (columns as
-// named) against open loop (the same names prefixed fixed_), per frame.
-constexpr const char* kTrackPlotScript = R"PY(
-with open(csv_path, newline="") as f:
-    rows = list(csv.DictReader(f))
-if not rows:
-    sys.stderr.write("the track is empty\n")
-    sys.exit(4)
-
-frames = [int(r["frame"]) for r in rows]
-panels = [(a, a) for a in spec["actuators"]] + [("cost", "cost (lower is better)")]
-if spec["gt_metric"]:
-    panels.append((spec["gt_metric"], spec["gt_metric"] + " (ground truth)"))
-fig, axes = plt.subplots(len(panels), 1, figsize=(7.5, 2.4 * len(panels)), sharex=True,
-                         squeeze=False)
-bad = 0.5 * spec["degenerate_cost"]
-for ax, (column, label) in zip(axes[:, 0], panels):
-    for prefix, style, name in (("", "-o", "closed loop"), ("fixed_", "--", "open loop (fixed)")):
-        values = [number(r.get(prefix + column, "")) for r in rows]
-        if column == "cost":
-            values = [v if v < bad else math.nan for v in values]
-        ax.plot(frames, values, style, markersize=3, label=name)
-    ax.set_ylabel(label, fontsize=8)
-    ax.grid(alpha=0.3)
-axes[0, 0].legend(fontsize=8)
-axes[-1, 0].set_xlabel("frame")
-fig.suptitle(spec["title"], fontsize=10)
-fig.tight_layout()
-fig.savefig(png_path, dpi=110)
-)PY";
 
 struct ChildResult {
   int exit_code = -1;
@@ -230,18 +97,75 @@ std::string LastLines(const std::string& text, int lines) {
   return pos == std::string::npos || pos == 0 ? trimmed : trimmed.substr(pos + 1);
 }
 
-// Runs `script` with (csv, tmp png, spec JSON) and moves the PNG onto `png`. Returns the reason
-// there is no plot, empty on success.
-std::string RunPlotScript(const char* script, const fs::path& csv, const fs::path& png,
-                          const std::string& spec) {
+// The shortest text that reads back as `value` (the scripts parse it with float()).
+std::string Number(double value) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, value).ptr;
+  return std::string(buf, end);
+}
+
+bool IsDirectory(const fs::path& path) {
+  std::error_code ec;
+  return !path.empty() && fs::is_directory(path, ec);
+}
+
+}  // namespace
+
+std::string PythonInterpreter() {
+  if (const char* env = std::getenv("STEREOLOOP_PYTHON"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  std::error_code ec;
+  if (fs::exists("/usr/bin/python3", ec)) return "/usr/bin/python3";
+  return "python3";
+}
+
+std::filesystem::path PlotsFolder() {
+  if (const char* env = std::getenv("STEREOLOOP_PLOTS"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  // DefaultPluginFolder() is <folder of libstereoloop.so>/stereoloop/plugins.
+  const fs::path library_folder = DefaultPluginFolder().parent_path().parent_path();
+  std::error_code ec;
+  const fs::path source(STEREOLOOP_SOURCE_PLOTS_DIR), build(STEREOLOOP_BUILD_LIBRARY_DIR);
+  if (IsDirectory(source) && IsDirectory(build) && !library_folder.empty() &&
+      fs::equivalent(library_folder, build, ec)) {
+    return source;
+  }
+  if (library_folder.empty()) return {};
+  return (library_folder / STEREOLOOP_INSTALLED_PLOTS_DIR).lexically_normal();
+}
+
+std::vector<std::string> PlotNames() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(PlotsFolder(), ec)) {
+    const fs::path& p = entry.path();
+    const std::string stem = p.stem().string();
+    if (p.extension() == ".py" && !stem.empty() && stem[0] != '_') names.push_back(stem);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string RunPlot(const std::string& name, const fs::path& input, const fs::path& png,
+                    const std::vector<std::string>& args) {
+  const fs::path folder = PlotsFolder();
+  const fs::path script = folder / (name + ".py");
+  std::error_code ec;
+  if (folder.empty() || !fs::is_regular_file(script, ec)) {
+    return "there is no plotting script '" + script.string() +
+           "' (set STEREOLOOP_PLOTS to the folder of stereoloop's plots/)";
+  }
   const std::string python = PythonInterpreter();
   std::string failure;
   try {
     WriteAtomically(png, [&](const fs::path& tmp) {
-      const ChildResult r = RunChild(
-          {python, "-c", std::string(kPlotPreamble) + script, csv.string(), tmp.string(), spec});
+      std::vector<std::string> command = {python, "-B", script.string()};
+      command.insert(command.end(), args.begin(), args.end());
+      command.insert(command.end(), {"--", input.string(), tmp.string()});
+      const ChildResult r = RunChild(command);
       if (r.exit_code == 0) {
-        std::error_code ec;
         if (!fs::exists(tmp, ec)) failure = python + " ran but wrote no plot";
       } else if (r.exit_code == 127) {
         failure = "cannot run '" + python + "' (" + LastLines(r.output, 1) +
@@ -260,46 +184,28 @@ std::string RunPlotScript(const char* script, const fs::path& csv, const fs::pat
   return failure;
 }
 
-}  // namespace
-
-std::string PythonInterpreter() {
-  if (const char* env = std::getenv("STEREOLOOP_PYTHON"); env != nullptr && *env != '\0') {
-    return env;
-  }
-  std::error_code ec;
-  if (fs::exists("/usr/bin/python3", ec)) return "/usr/bin/python3";
-  return "python3";
-}
-
 std::string PlotSweep(const SweepPlotRequest& request) {
-  nlohmann::json spec = {{"actuators", request.actuator_count},
-                         {"title", request.title},
-                         {"metrics", nlohmann::json::array()}};
+  std::vector<std::string> args = {"--actuators=" + std::to_string(request.actuator_count),
+                                   "--title=" + request.title};
   for (const auto& m : request.metrics) {
-    spec["metrics"].push_back(
-        {{"name", m.name}, {"unit", m.unit}, {"direction", DirectionName(m.direction)}});
+    args.insert(args.end(), {"--metric", m.name, m.unit,
+                             m.direction == Direction::kMaximize ? "maximize" : "minimize"});
   }
-  return RunPlotScript(kSweepPlotScript, request.csv, request.png, spec.dump());
+  return RunPlot("sweep", request.csv, request.png, args);
 }
 
 std::string PlotConvergence(const ConvergencePlotRequest& request) {
-  const nlohmann::json spec = {{"title", request.title},
-                               {"degenerate_cost", request.degenerate_cost}};
-  return RunPlotScript(kConvergencePlotScript, request.csv, request.png, spec.dump());
+  return RunPlot(
+      "convergence", request.csv, request.png,
+      {"--title=" + request.title, "--degenerate-cost=" + Number(request.degenerate_cost)});
 }
 
 std::string PlotTrack(const TrackPlotRequest& request) {
-  nlohmann::json spec = {{"title", request.title},
-                         {"actuators", request.actuators},
-                         {"degenerate_cost", request.degenerate_cost},
-                         {"gt_metric", nullptr}};
-  if (!request.gt_metric.empty()) spec["gt_metric"] = request.gt_metric;
-  return RunPlotScript(kTrackPlotScript, request.csv, request.png, spec.dump());
-}
-
-std::string RunPlot(const std::string& script, const fs::path& input, const fs::path& png,
-                    const std::string& spec_json) {
-  return RunPlotScript(script.c_str(), input, png, spec_json);
+  std::vector<std::string> args = {"--title=" + request.title,
+                                   "--degenerate-cost=" + Number(request.degenerate_cost)};
+  for (const auto& a : request.actuators) args.push_back("--actuator=" + a);
+  if (!request.gt_metric.empty()) args.push_back("--gt-metric=" + request.gt_metric);
+  return RunPlot("track", request.csv, request.png, args);
 }
 
 }  // namespace stereoloop::cli

@@ -1,9 +1,12 @@
 // Plotting CSV results with matplotlib: a sweep (the paper's Fig. 7: each metric against an
-// actuator), a tuning run's convergence and a tracking run's frames.
+// actuator), a tuning run's convergence, a tracking run's frames and the plots of a compare
+// report.
 //
-// Each plotting script is embedded in the binary and run with a Python interpreter: the one in
-// $STEREOLOOP_PYTHON, else /usr/bin/python3 when it exists (Debian's python3-matplotlib lives
-// there), else python3 from PATH. MPLBACKEND=Agg, so no display is needed.
+// Each plot is a Python script in the plots folder (PlotsFolder(): plots/ of the source tree,
+// share/stereoloop/plots once installed), run as `PYTHON -B SCRIPT.py [options] -- INPUT PNG`
+// with the interpreter in $STEREOLOOP_PYTHON, else /usr/bin/python3 when it exists (Debian's
+// python3-matplotlib lives there), else python3 from PATH, and MPLBACKEND=Agg, so no display is
+// needed. The same scripts run by hand: `python3 plots/sweep.py --help`.
 #pragma once
 
 #include <filesystem>
@@ -27,12 +30,13 @@ struct SweepPlotRequest {
   std::string title;
 };
 
-// Draws the plot. Returns an empty string on success, otherwise why there is no plot (Python or
-// matplotlib missing, script failure with its output); never throws for those.
+// Draws the plot (plots/sweep.py). Returns an empty string on success, otherwise why there is
+// no plot (Python, matplotlib or the script missing, script failure with its output); never
+// throws for those.
 std::string PlotSweep(const SweepPlotRequest& request);
 
-// `tune`'s convergence.png: cost and best cost so far against the evaluation index, from
-// trace.csv (columns index, cost, cached, ...).
+// `tune`'s convergence.png (plots/convergence.py): cost and best cost so far against the
+// evaluation index, from trace.csv (columns index, cost, cached, ...).
 struct ConvergencePlotRequest {
   std::filesystem::path csv;  // trace.csv.
   std::filesystem::path png;  // Written atomically.
@@ -43,9 +47,9 @@ struct ConvergencePlotRequest {
 // Returns like PlotSweep.
 std::string PlotConvergence(const ConvergencePlotRequest& request);
 
-// `track`'s track.png: per frame, each actuator, the cost and (when given) a ground-truth
-// metric, closed loop (columns as named) against open loop (the same names prefixed "fixed_"),
-// from track.csv (columns frame, ...).
+// `track`'s track.png (plots/track.py): per frame, each actuator, the cost and (when given) a
+// ground-truth metric, closed loop (columns as named) against open loop (the same names prefixed
+// "fixed_"), from track.csv (columns frame, ...).
 struct TrackPlotRequest {
   std::filesystem::path csv;  // track.csv.
   std::filesystem::path png;  // Written atomically.
@@ -57,15 +61,23 @@ struct TrackPlotRequest {
 // Returns like PlotSweep.
 std::string PlotTrack(const TrackPlotRequest& request);
 
-// Runs a plotting script of another command the way the plots above are drawn: `script` is the
-// body that follows the shared preamble (imports, exit 3 without matplotlib, number()), and sees
-// csv_path = `input` (any data file), png_path (a temporary, moved onto `png` on success) and
-// spec = the parsed `spec_json` (keep it small: it travels on the command line). Returns like
-// PlotSweep.
-std::string RunPlot(const std::string& script, const std::filesystem::path& input,
-                    const std::filesystem::path& png, const std::string& spec_json);
+// Runs the script `name`.py of PlotsFolder() the way the plots above are drawn: `args` are its
+// options (e.g. "--title=T"), then "--", `input` (any data file) and a temporary PNG, moved onto
+// `png` on success. Returns like PlotSweep; a script that does not exist is such a reason.
+std::string RunPlot(const std::string& name, const std::filesystem::path& input,
+                    const std::filesystem::path& png, const std::vector<std::string>& args = {});
 
-// The interpreter PlotSweep runs.
+// The folder of the plotting scripts: $STEREOLOOP_PLOTS when set; else, when libstereoloop.so is
+// the build tree's, the source tree's plots/ (when it exists); else share/stereoloop/plots of the
+// installation, found relative to libstereoloop.so (<libdir>/../share/stereoloop/plots), as
+// DefaultPluginFolder() finds the plugins. The folder may not exist; RunPlot then says so.
+std::filesystem::path PlotsFolder();
+
+// The plots PlotsFolder() holds: the names of its NAME.py scripts, sorted, without the shared
+// modules (names starting with '_').
+std::vector<std::string> PlotNames();
+
+// The interpreter the plots run with.
 std::string PythonInterpreter();
 
 }  // namespace stereoloop::cli

@@ -11,7 +11,6 @@
 
 #include "csv.h"
 #include "plot.h"
-#include "report_plots.h"
 #include "stereoloop/io.h"
 #include "stereoloop/metric.h"
 #include "stereoloop/registry.h"
@@ -476,8 +475,7 @@ ReportStats WriteReport(const Json& matrix, const fs::path& jobs_dir, const fs::
                                                         {"pareto", "pareto.png"}}) {
     if ((kind == "io_curves" || kind == "pareto") && oracle_panels.empty()) continue;
     if (kind == "convergence" && convergence.empty()) continue;
-    const std::string why =
-        RunPlot(kComparePlotScript, data_path, out_dir / file, Json({{"kind", kind}}).dump());
+    const std::string why = RunPlot("compare_" + kind, data_path, out_dir / file);
     if (why.empty()) {
       stats.written.push_back(file);
     } else {
