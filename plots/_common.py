@@ -8,7 +8,7 @@ $STEREOLOOP_PYTHON (else /usr/bin/python3) and MPLBACKEND=Agg; each also runs by
     python3 plots/convergence.py out/tune/trace.csv convergence.png --title "my run"
 
 Exit codes: 0 a plot was written, 2 bad arguments, 3 matplotlib cannot be imported, 4 the input
-has nothing to plot.
+has nothing to plot, 1 (a traceback) the input is not what the script reads.
 """
 import argparse
 import math
