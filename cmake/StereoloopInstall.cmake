@@ -4,13 +4,19 @@
 #   PREFIX/lib/stereoloop/plugins/stereoloop-builtins.so  the built-in plugins as a module, found
 #                                                         by LoadDefaultPluginModules() relative
 #                                                         to libstereoloop.so
-#   PREFIX/include/stereoloop/*.h                         the public headers
+#   PREFIX/lib/libstereoloop-experiments.so*              the engine of runs and experiments
+#                                                         (stereoloop::experiments)
+#   PREFIX/include/stereoloop/*.h                         the public headers (experiments/ too)
 #   PREFIX/bin/stereoloop                                 the CLI
+#   PREFIX/share/stereoloop/plots/*.py                    the plotting scripts (plots/), found
+#                                                         by the CLI and the Python module
+#                                                         relative to libstereoloop.so
 #   PREFIX/lib/cmake/stereoloop/                          stereoloopConfig.cmake (+ version, targets)
 #   PREFIX/lib/pkgconfig/stereoloop.pc                    for pkg-config users
 #
 # An outside project:  find_package(stereoloop REQUIRED)
 #                      target_link_libraries(app PRIVATE stereoloop::core)
+#                      (or stereoloop::experiments for experiment files, compare and reports)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -20,18 +26,25 @@ set(STEREOLOOP_INSTALL_PLUGINDIR "${CMAKE_INSTALL_LIBDIR}/stereoloop/plugins")
 # Installed binaries find libstereoloop.so next to themselves, wherever the prefix is.
 set_target_properties(stereoloop_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 set_target_properties(stereoloop_core PROPERTIES INSTALL_RPATH "$ORIGIN")
+set_target_properties(stereoloop_experiments PROPERTIES INSTALL_RPATH "$ORIGIN")
 
-install(TARGETS stereoloop_core EXPORT stereoloopTargets
+install(TARGETS stereoloop_core stereoloop_experiments EXPORT stereoloopTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT development
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/libcore/include/stereoloop"
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development FILES_MATCHING PATTERN "*.h")
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/libexperiments/include/stereoloop"
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development FILES_MATCHING PATTERN "*.h")
 install(TARGETS stereoloop_builtins_module
   LIBRARY DESTINATION ${STEREOLOOP_INSTALL_PLUGINDIR} COMPONENT runtime)
 install(TARGETS stereoloop_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/plots/" DESTINATION ${STEREOLOOP_INSTALL_PLOTDIR}
+  COMPONENT runtime FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 
-# The exported target is called stereoloop::core, as in the build tree.
+# The exported targets are called stereoloop::core and stereoloop::experiments, as in the build
+# tree.
 set_target_properties(stereoloop_core PROPERTIES EXPORT_NAME core)
+set_target_properties(stereoloop_experiments PROPERTIES EXPORT_NAME experiments)
 install(EXPORT stereoloopTargets NAMESPACE stereoloop:: DESTINATION ${STEREOLOOP_INSTALL_CMAKEDIR}
   COMPONENT development)
 

@@ -46,3 +46,10 @@ target_include_directories(stereoloop_experiments
 target_link_libraries(stereoloop_experiments
   PUBLIC stereoloop::core nlohmann_json::nlohmann_json
   PRIVATE OpenCV::imgproc OpenCV::imgcodecs yaml-cpp TBB::tbb)
+
+# The plot runner (plot.h) runs the scripts of plots/: the source tree's from a build tree,
+# <libdir>/<relative path> from an installed libstereoloop.so (PlotsFolder() in plot.h).
+file(RELATIVE_PATH _sl_plots_from_libdir "${CMAKE_INSTALL_FULL_LIBDIR}"
+     "${CMAKE_INSTALL_PREFIX}/${STEREOLOOP_INSTALL_PLOTDIR}")
+set_source_files_properties(src/plot.cc PROPERTIES COMPILE_DEFINITIONS
+  "STEREOLOOP_SOURCE_PLOTS_DIR=\"${PROJECT_SOURCE_DIR}/plots\";STEREOLOOP_BUILD_LIBRARY_DIR=\"$<TARGET_FILE_DIR:stereoloop_core>\";STEREOLOOP_INSTALLED_PLOTS_DIR=\"${_sl_plots_from_libdir}\"")
