@@ -11,15 +11,19 @@ Json PlantJournal::ToRecord(int frame, const std::vector<double>& snapped,
   Json metrics = Json::object();
   for (const auto& [name, value] : measurement.metrics) metrics[name] = MetricValueToJournal(value);
   const Objective::Cost& c = measurement.cost;
-  return {{"frame", frame},
-          {"x", x},
-          {"metrics", metrics},
-          {"cost",
-           {{"value", EvaluationJournal::Number(c.value)},
-            {"degenerate", c.degenerate},
-            {"feasible", c.feasible},
-            {"note", c.note}}},
-          {"seconds", seconds}};
+  Json record = {{"frame", frame},
+                 {"x", x},
+                 {"metrics", metrics},
+                 {"cost",
+                  {{"value", EvaluationJournal::Number(c.value)},
+                   {"degenerate", c.degenerate},
+                   {"feasible", c.feasible},
+                   {"note", c.note}}},
+                 {"seconds", seconds}};
+  // Only for a point without a measurement, so that the records of measured points stay as
+  // they were before the field existed.
+  if (!measurement.failure.empty()) record["failure"] = measurement.failure;
+  return record;
 }
 
 void PlantJournal::FromRecord(const Json& record, int* frame, std::vector<double>* snapped,
@@ -36,11 +40,11 @@ void PlantJournal::FromRecord(const Json& record, int* frame, std::vector<double
   measurement->cost.degenerate = c.at("degenerate").get<bool>();
   measurement->cost.feasible = c.at("feasible").get<bool>();
   measurement->cost.note = c.at("note").get<std::string>();
+  measurement->failure = record.value("failure", std::string());
   *seconds = record.at("seconds").get<double>();
 }
 
-PlantJournal::PlantJournal(std::filesystem::path path, const std::string& command,
-                           const Json& run)
+PlantJournal::PlantJournal(std::filesystem::path path, const std::string& command, const Json& run)
     : journal_(std::move(path), command, run, [](const Json& record) {
         int frame = 0;
         std::vector<double> x;

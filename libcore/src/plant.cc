@@ -1,12 +1,12 @@
 #include "stereoloop/plant.h"
 
-#include <algorithm>
-#include <cmath>
-#include <cstdio>
-
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 namespace stereoloop {
 
@@ -39,7 +39,7 @@ void Plant::ResetBudget(PlantBudget budget) {
 void Plant::BeginFrame(int frame) {
   frame_ = frame;
   memo_.clear();
-  best_index_ = -1;
+  has_best_ = false;
 }
 
 double Plant::elapsed_seconds() const {
@@ -51,8 +51,25 @@ bool Plant::Exhausted() const {
   return budget_.time_limit_seconds > 0.0 && elapsed_seconds() >= budget_.time_limit_seconds;
 }
 
-const Evaluation* Plant::best() const {
-  return best_index_ < 0 ? nullptr : &trace_[static_cast<std::size_t>(best_index_)];
+const Evaluation* Plant::best() const { return has_best_ ? &best_ : nullptr; }
+
+std::vector<double> Plant::LatticeValues(int i) const {
+  const double h = LatticeStep(i);
+  std::vector<double> values;
+  if (!(h > 0.0)) return values;
+  // Sample at half steps and snap: every legal value has a sample within a quarter step, so
+  // none is missed, whatever the lattice's offset from the box ends.
+  std::vector<double> probe = DefaultPoint();
+  const int samples = static_cast<int>(std::ceil(2.0 / h)) + 1;
+  for (int k = 0; k <= samples; ++k) {
+    probe[static_cast<std::size_t>(i)] = std::min(1.0, 0.5 * k * h);
+    values.push_back(Snap(probe)[static_cast<std::size_t>(i)]);
+  }
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end(),
+                           [&](double a, double b) { return b - a <= 1e-6 * h; }),
+               values.end());
+  return values;
 }
 
 std::string Plant::MemoKey(const std::vector<double>& snapped) const {
@@ -77,11 +94,14 @@ void Plant::CheckPoint(const std::vector<double>& x) const {
 }
 
 Evaluation Plant::Record(Evaluation e) {
-  e.index = static_cast<int>(trace_.size());
+  e.index = calls_++;
   e.frame = frame_;
-  const bool better = best_index_ < 0 || e.cost.value < trace_[best_index_].cost.value;
+  if (!e.cached && (!has_best_ || e.cost.value < best_.cost.value)) {
+    best_ = e;
+    has_best_ = true;
+  }
+  if (!keep_trace_) return e;
   trace_.push_back(std::move(e));
-  if (better && !trace_.back().cached) best_index_ = trace_.back().index;
   return trace_.back();
 }
 
@@ -99,8 +119,8 @@ Plant::Measurement Plant::MeasureOrReplay(const std::vector<double>& snapped,
 Evaluation Plant::Evaluate(const std::vector<double>& x) {
   CheckPoint(x);
   std::vector<double> snapped = Snap(x);
-  const std::string key = MemoKey(snapped);
-  if (const auto it = memo_.find(key); it != memo_.end()) {
+  const std::string key = keep_trace_ ? MemoKey(snapped) : std::string();
+  if (const auto it = memo_.find(key); keep_trace_ && it != memo_.end()) {
     Evaluation e = trace_[static_cast<std::size_t>(it->second)];
     e.cached = true;
     e.seconds = 0.0;
@@ -116,9 +136,10 @@ Evaluation Plant::Evaluate(const std::vector<double>& x) {
   e.x = std::move(snapped);
   e.metrics = std::move(m.metrics);
   e.cost = std::move(m.cost);
+  e.failure = std::move(m.failure);
   ++evaluations_;
   Evaluation recorded = Record(std::move(e));
-  memo_[key] = recorded.index;
+  if (keep_trace_) memo_[key] = recorded.index;
   return recorded;
 }
 
@@ -141,13 +162,13 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
     CheckPoint(x);
     Slot s;
     s.snapped = Snap(x);
-    s.key = MemoKey(s.snapped);
-    if (!memo_.count(s.key) && !batch_keys.count(s.key)) {
+    if (keep_trace_) s.key = MemoKey(s.snapped);
+    if (!keep_trace_ || (!memo_.count(s.key) && !batch_keys.count(s.key))) {
       if (budget_left <= 0) break;
       --budget_left;
       s.measure = static_cast<int>(todo.size());
       todo.push_back(static_cast<int>(slots.size()));
-      batch_keys[s.key] = static_cast<int>(slots.size());
+      if (keep_trace_) batch_keys[s.key] = static_cast<int>(slots.size());
     }
     slots.push_back(std::move(s));
   }
@@ -183,9 +204,10 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
     e.x = s.snapped;
     e.metrics = std::move(measured[static_cast<std::size_t>(s.measure)].metrics);
     e.cost = std::move(measured[static_cast<std::size_t>(s.measure)].cost);
+    e.failure = std::move(measured[static_cast<std::size_t>(s.measure)].failure);
     ++evaluations_;
     out.push_back(Record(std::move(e)));
-    memo_[s.key] = out.back().index;
+    if (keep_trace_) memo_[s.key] = out.back().index;
   }
   return out;
 }

@@ -1,5 +1,8 @@
 #include "stereoloop/plant.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -7,17 +10,17 @@
 #include <utility>
 #include <vector>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "stereoloop/error.h"
+#include "stereoloop/evaluation.h"
 #include "stereoloop/matcher_plant.h"
+#include "stereoloop/observation.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
 
 namespace stereoloop {
 namespace {
 
+using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
 FunctionPlant Bowl(int budget, double step = 1.0) {
@@ -182,8 +185,9 @@ TEST(FunctionPlantTest, StoreReplaysRecordedMeasurementsExactly) {
 }
 
 TEST(FunctionPlantTest, NonFiniteCostsBecomeTheDegenerateCost) {
-  FunctionPlant plant({{"a", 0, 1, 0, 0.5}}, [](const std::vector<double>&) { return NAN; },
-                      PlantBudget{5, 0.0, 0});
+  FunctionPlant plant(
+      {{"a", 0, 1, 0, 0.5}}, [](const std::vector<double>&) { return NAN; },
+      PlantBudget{5, 0.0, 0});
   const Evaluation e = plant.Evaluate({0.5});
   EXPECT_TRUE(e.cost.degenerate);
   EXPECT_EQ(e.cost.value, Objective::kDegenerateCost);
@@ -197,6 +201,47 @@ TEST(FunctionPlantTest, NewFrameClearsTheMemo) {
   EXPECT_FALSE(e.cached);
   EXPECT_EQ(e.frame, 1);
   EXPECT_EQ(plant.evaluations(), 2);
+}
+
+TEST(FunctionPlantTest, LatticeValuesAreWhatSnapGives) {
+  FunctionPlant plant(
+      {{"a", 0, 10, 2.5, 0}, {"u", -1, 1, 0, 0}},
+      [](const std::vector<double>& v) { return v[0] + v[1]; }, PlantBudget{5, 0.0, 0});
+  EXPECT_THAT(plant.LatticeValues(0), ElementsAre(0.0, 0.25, 0.5, 0.75, 1.0));
+  EXPECT_TRUE(plant.LatticeValues(1).empty());  // Continuous.
+}
+
+// Without a trace a plant keeps nothing per evaluation: no trace, no memo (a repeated point is
+// measured again), but the results, counts and best are those of a plant with one.
+TEST(FunctionPlantTest, WithoutATraceEveryPointIsMeasuredAndNothingKept) {
+  std::vector<std::vector<double>> xs;
+  for (int i = 0; i < 12; ++i) xs.push_back({(i % 4) / 3.0, (i % 3) / 2.0});
+  xs.push_back(xs.front());  // A repeat.
+  FunctionPlant traced = Bowl(100);
+  FunctionPlant untraced = Bowl(100);
+  untraced.set_keep_trace(false);
+  EXPECT_FALSE(untraced.keeps_trace());
+  const std::vector<Evaluation> a = traced.EvaluateBatch(xs);
+  const std::vector<Evaluation> b = untraced.EvaluateBatch(xs);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].x, b[i].x) << i;
+    EXPECT_EQ(a[i].cost.value, b[i].cost.value) << i;
+    EXPECT_EQ(a[i].index, b[i].index) << i;
+    EXPECT_FALSE(b[i].cached) << i;
+  }
+  EXPECT_TRUE(a.back().cached);
+  EXPECT_EQ(traced.evaluations(), 12);
+  EXPECT_EQ(untraced.evaluations(), 13);
+  EXPECT_EQ(untraced.calls(), 13);
+  EXPECT_TRUE(untraced.trace().empty());
+  ASSERT_NE(untraced.best(), nullptr);
+  EXPECT_EQ(untraced.best()->index, traced.best()->index);
+  EXPECT_EQ(untraced.best()->x, traced.best()->x);
+  const Evaluation again = untraced.Evaluate(xs.front());
+  EXPECT_FALSE(again.cached);
+  EXPECT_EQ(again.index, 13);
+  EXPECT_EQ(untraced.evaluations(), 14);
 }
 
 class MatcherPlantTest : public ::testing::Test {
@@ -258,6 +303,59 @@ TEST_F(MatcherPlantTest, RejectsBadConfigurations) {
   EXPECT_THROW(Make({"uniquenessRatio=0:x"}, "p8-entropy"), InvalidArgument);
 }
 
+// The lattice a controller sees is the ActuatorSpace's, exactly what snapping gives (the generic
+// Plant::LatticeValues finds it by snapping samples).
+TEST_F(MatcherPlantTest, LatticeValuesAreTheActuatorSpaceLattice) {
+  MatcherPlant plant = Make(
+      {"blockSize=5:21", "numDisparities=16:48", "preFilterType", "uniquenessRatio"}, "p8-entropy");
+  for (int i = 0; i < plant.dimension(); ++i) {
+    EXPECT_EQ(plant.LatticeValues(i), plant.Plant::LatticeValues(i)) << plant.ActuatorName(i);
+    EXPECT_EQ(plant.LatticeValues(i), plant.space().AxisLattice(i));
+  }
+  EXPECT_EQ(plant.LatticeValues(0).size(), 9u);
+  EXPECT_EQ(plant.space().GridSize(), 9 * 3 * 2 * 101);
+}
+
+// A sweep's plant: axes with a step or a single value, only the recorded metrics (an objective
+// without terms), a fixed evaluation ROI.
+TEST_F(MatcherPlantTest, GridAxesRecordedMetricsAndRoi) {
+  auto matcher = MatcherRegistry::Instance().Create("opencv-bm");
+  const ParameterSpec& spec = matcher->Spec();
+  std::vector<Actuator> axes = {
+      ActuatorSpace::Parse("uniquenessRatio=0:30:10", spec, ActuatorForm::kGrid),
+      ActuatorSpace::Parse("blockSize=9:9", spec, ActuatorForm::kGrid)};
+  MatcherPlant::Options options;
+  options.budget.max_evaluations = 10;
+  options.extra_metrics = {"density", "gt-bad-2"};
+  options.roi = cv::Rect(40, 10, 100, 90);
+  const ParameterSet fixed = {{"numDisparities", 32}};
+  MatcherPlant plant(pair_, matcher->Clone(), fixed, axes, Objective(), options);
+  EXPECT_THAT(plant.metric_names(), ElementsAre("density", "gt-bad-2"));
+  EXPECT_THAT(plant.space().AxisValues(0), ElementsAre(0, 10, 20, 30));
+  EXPECT_EQ(plant.LatticeStep(1), 1.0);
+  const std::vector<double> x = plant.space().ToNormalized({20, 9});
+  EXPECT_THAT(x, ElementsAre(2.0 / 3.0, 0.0));
+  const Evaluation e = plant.Evaluate({0.6, 0.4});  // 18 snaps to 20; blockSize stays 9.
+  EXPECT_EQ(e.actuators.at("uniquenessRatio"), 20.0);
+  EXPECT_EQ(e.actuators.at("blockSize"), 9.0);
+  EXPECT_EQ(e.cost.value, 0.0);
+  EXPECT_TRUE(e.failure.empty());
+  // The metrics are those of the matcher's map over the ROI.
+  ParameterSet params = spec.Complete(fixed);
+  params["uniquenessRatio"] = 20;
+  params["blockSize"] = 9;
+  Disparity d = matcher->Compute(pair_, params);
+  d.roi = options.roi;
+  const Observation observation(pair_, std::move(d), std::nullopt,
+                                MatchSource{matcher.get(), params});
+  const auto expected = EvaluateMetrics(observation, {"density", "gt-bad-2"});
+  EXPECT_EQ(e.metrics.at("density").value, expected[0].value.value);
+  EXPECT_EQ(e.metrics.at("gt-bad-2").value, expected[1].value.value);
+  options.roi = cv::Rect();
+  MatcherPlant whole(pair_, matcher->Clone(), fixed, axes, Objective(), options);
+  EXPECT_NE(whole.Evaluate({0.6, 0.4}).metrics.at("density").value, e.metrics.at("density").value);
+}
+
 TEST(MatcherPlantGroundTruthTest, GroundTruthMetricsNeedGroundTruth) {
   StereoPair pair = LoadScene("synthetic:width=160,height=120");
   pair.ground_truth.reset();
@@ -282,8 +380,50 @@ TEST(MatcherPlantSgbmTest, PointsBreakingARuleGetTheDegenerateCost) {
   EXPECT_TRUE(bad.cost.degenerate);
   EXPECT_EQ(bad.cost.value, Objective::kDegenerateCost);
   EXPECT_THAT(bad.cost.note, HasSubstr("P2"));
+  EXPECT_EQ(bad.cost.note, "invalid parameters: " + bad.failure);
+  EXPECT_FALSE(bad.metrics.at("p8-entropy").defined());
   const Evaluation good = plant.Evaluate({0.25});  // P1 = 500 < P2
   EXPECT_FALSE(good.cost.degenerate);
+  EXPECT_TRUE(good.failure.empty());
+}
+
+// A matcher that fails (as OpenCV may) above a uniqueness ratio of 50.
+class FailingMatcher : public Matcher {
+ public:
+  explicit FailingMatcher(std::unique_ptr<Matcher> inner) : inner_(std::move(inner)) {}
+  const ParameterSpec& Spec() const override { return inner_->Spec(); }
+  Disparity Compute(const StereoPair& pair, const ParameterSet& params) override {
+    if (params.at("uniquenessRatio") > 50) throw ComputeError("the matcher failed");
+    return inner_->Compute(pair, params);
+  }
+  std::unique_ptr<Matcher> Clone() const override {
+    return std::make_unique<FailingMatcher>(inner_->Clone());
+  }
+
+ private:
+  std::unique_ptr<Matcher> inner_;
+};
+
+TEST(MatcherPlantFailureTest, FailuresEndTheEvaluationUnlessRecorded) {
+  const StereoPair pair = LoadScene("synthetic:width=160,height=120");
+  const auto matcher =
+      std::make_unique<FailingMatcher>(MatcherRegistry::Instance().Create("opencv-bm"));
+  const std::vector<Actuator> acts{Actuator::Parse("uniquenessRatio=0:100", matcher->Spec())};
+  MatcherPlant::Options options;
+  MatcherPlant strict(pair, matcher->Clone(), {{"numDisparities", 32}}, acts,
+                      Objective::Parse("density"), options);
+  EXPECT_FALSE(strict.Evaluate({0.2}).cost.degenerate);
+  EXPECT_THROW(strict.Evaluate({0.8}), ComputeError);
+  options.record_failures = true;
+  MatcherPlant lenient(pair, matcher->Clone(), {{"numDisparities", 32}}, acts,
+                       Objective::Parse("density"), options);
+  const std::vector<Evaluation> batch = lenient.EvaluateBatch({{0.2}, {0.8}});
+  ASSERT_EQ(batch.size(), 2u);
+  EXPECT_TRUE(batch[0].failure.empty());
+  EXPECT_EQ(batch[1].failure, "the matcher failed");
+  EXPECT_TRUE(batch[1].cost.degenerate);
+  EXPECT_EQ(batch[1].cost.note, "failed: the matcher failed");
+  EXPECT_FALSE(batch[1].metrics.at("density").defined());
 }
 
 TEST(MatcherPlantSgbmTest, StartPointBreakingARuleIsRefused) {

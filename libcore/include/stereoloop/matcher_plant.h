@@ -1,12 +1,15 @@
 // The plant of stereoloop proper: a matcher with some parameters as actuators, on a stereo pair,
-// judged by an objective over metrics.
+// judged by an objective over metrics. Its lattice, snapping and normalisation are an
+// ActuatorSpace's (actuator_space.h).
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "stereoloop/actuator_space.h"
 #include "stereoloop/horopter.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/objective.h"
@@ -16,44 +19,44 @@
 
 namespace stereoloop {
 
-// A matcher parameter a controller moves, inside [lo, hi] (a sub-box of its domain).
-struct Actuator {
-  std::string name;
-  double lo = 0.0;
-  double hi = 0.0;
-
-  // "uniquenessRatio" (the parameter's whole domain) or "uniquenessRatio=0:60"; checked against
-  // `spec` (unknown parameter: NotFound; box outside the domain, empty, or a choice/real parameter
-  // with a degenerate box: InvalidArgument).
-  static Actuator Parse(const std::string& text, const ParameterSpec& spec);
-};
-
 class MatcherPlant : public Plant {
  public:
   struct Options {
     PlantBudget budget;
     // Metrics recorded at every evaluation besides the objective's (e.g. GT metrics for
-    // analysis); names must be registered.
+    // analysis), in this order after the objective's; names must be registered. With an
+    // objective without terms (Objective(), cost 0 everywhere) the plant only records these.
     std::vector<std::string> extra_metrics;
     std::optional<Horopter> horopter;  // Segmentation band for the horopter metrics.
+    // Fixed evaluation region the metrics count over [px], inside the image; empty = the whole
+    // image (the matcher's own).
+    cv::Rect roi;
+    // A point whose matcher or metrics throw (an OpenCV error) gets the degenerate cost, undefined
+    // metrics and the message as PlantMeasurement::failure, instead of ending the evaluation with
+    // the exception: a sweep reports such points as rows. Points that break a rule of the
+    // matcher's spec get that treatment always.
+    bool record_failures = false;
   };
 
   // `fixed` holds the non-actuated parameter values (missing ones take the matcher's defaults);
   // fixed values of actuated parameters are ignored. Throws NotFound / InvalidArgument for an
-  // unknown parameter or metric, an actuator named twice, or invalid fixed values. The pair must
-  // outlive the plant.
+  // unknown parameter or metric, an actuator named twice or outside its domain (ActuatorSpace),
+  // or invalid fixed values. An actuator may be a single value (lo = hi) or have a step (a
+  // sweep's grid axes). The pair must outlive the plant.
   MatcherPlant(const StereoPair& pair, std::unique_ptr<Matcher> matcher, ParameterSet fixed,
                std::vector<Actuator> actuators, Objective objective, Options options);
   ~MatcherPlant() override;
 
-  int dimension() const override { return static_cast<int>(actuators_.size()); }
-  std::string ActuatorName(int i) const override { return actuators_.at(i).name; }
-  double LatticeStep(int i) const override;
+  int dimension() const override { return space_.dimension(); }
+  std::string ActuatorName(int i) const override { return space_.actuator(i).name; }
+  double LatticeStep(int i) const override { return space_.LatticeStep(i); }
+  std::vector<double> LatticeValues(int i) const override { return space_.AxisLattice(i); }
   std::vector<double> Snap(const std::vector<double>& x) const override;
   ParameterSet ActuatorValues(const std::vector<double>& snapped) const override;
   std::vector<double> DefaultPoint() const override;
 
-  const std::vector<Actuator>& actuators() const { return actuators_; }
+  const ActuatorSpace& space() const { return space_; }
+  const std::vector<Actuator>& actuators() const { return space_.actuators(); }
   const Objective& objective() const { return objective_; }
   const Matcher& matcher() const { return *prototype_; }
   const StereoPair& pair() const { return *pair_; }
@@ -80,11 +83,13 @@ class MatcherPlant : public Plant {
  private:
   struct Workers;  // One matcher clone per TBB thread.
 
+  // The degenerate measurement of a point that has none, for `why`.
+  Measurement Failed(const std::string& note, const std::string& why) const;
+
   const StereoPair* pair_;
   std::unique_ptr<Matcher> prototype_;
   ParameterSet fixed_;
-  std::vector<Actuator> actuators_;
-  std::vector<const Parameter*> parameters_;
+  ActuatorSpace space_;
   Objective objective_;
   Options options_;
   std::vector<std::string> metric_names_;

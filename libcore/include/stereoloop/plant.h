@@ -4,8 +4,9 @@
 // point onto the actuators' legal lattice (odd, multiple of 16, integer, choice), memoises
 // evaluations by the snapped point (plateaus of integer parameters cost nothing twice), enforces
 // the evaluation and wall-time budgets, and records a trace. What an evaluation measures is the
-// subclass's business: MatcherPlant runs a matcher and its metrics on a stereo pair (plant_matcher.h);
-// FunctionPlant evaluates an analytic cost (tests, controller studies).
+// subclass's business: MatcherPlant runs a matcher and its metrics on a stereo pair
+// (matcher_plant.h, its lattice an ActuatorSpace); FunctionPlant evaluates an analytic cost
+// (tests, controller studies).
 #pragma once
 
 #include <chrono>
@@ -29,6 +30,7 @@ struct Evaluation {
   ParameterSet actuators;  // Snapped actuator values (in their own units).
   std::map<std::string, MetricValue> metrics;  // What the plant measured.
   Objective::Cost cost;
+  std::string failure;   // PlantMeasurement::failure.
   double seconds = 0.0;  // Measurement wall time [s]; 0 for a memo hit.
   bool cached = false;   // Served from the memo (nothing measured).
 };
@@ -44,6 +46,10 @@ class BudgetExhausted : public Error {
 struct PlantMeasurement {
   std::map<std::string, MetricValue> metrics;
   Objective::Cost cost;
+  // Why the point has no measurement, e.g. "blockSize = 301: must be odd, 5..255" for parameters
+  // that break a rule of the matcher (then the cost is degenerate and the metrics undefined);
+  // empty when it was measured.
+  std::string failure;
 };
 
 // Where a plant's measurements are kept besides its memo, e.g. a checkpoint journal that lets a
@@ -85,6 +91,11 @@ class Plant {
   virtual std::string ActuatorName(int i) const = 0;
   // The smallest normalised move that changes actuator i's snapped value (0 for a real one).
   virtual double LatticeStep(int i) const = 0;
+  // Actuator i's legal values as normalised coordinates, increasing: exactly the values Snap can
+  // give on that axis; empty for a real one. The default finds them by snapping points half a
+  // lattice step apart along the axis (from DefaultPoint()), so a plant that only snaps gets
+  // them; MatcherPlant lists its ActuatorSpace's lattice.
+  virtual std::vector<double> LatticeValues(int i) const;
   // Snaps a normalised point onto the lattice (clamped into [0, 1]^n).
   virtual std::vector<double> Snap(const std::vector<double>& x) const = 0;
   // Actuator values at a snapped normalised point.
@@ -102,12 +113,12 @@ class Plant {
   // result is then shorter than `xs`.
   std::vector<Evaluation> EvaluateBatch(const std::vector<std::vector<double>>& xs);
 
-  bool Exhausted() const;                             // No new measurement allowed.
+  bool Exhausted() const;                           // No new measurement allowed.
   int evaluations() const { return evaluations_; }  // Measurements so far.
-  int calls() const { return static_cast<int>(trace_.size()); }
+  int calls() const { return calls_; }              // Evaluations served, memo hits included.
   double elapsed_seconds() const;
   const PlantBudget& budget() const { return budget_; }
-  const std::vector<Evaluation>& trace() const { return trace_; }
+  const std::vector<Evaluation>& trace() const { return trace_; }  // Empty unless keeps_trace().
   const Evaluation* best() const;  // Lowest cost so far; nullptr before the first evaluation.
 
   // Restarts the clock and the evaluation count (the trace stays).
@@ -120,6 +131,14 @@ class Plant {
   // Serves and records measurements through `store` (see MeasurementStore; null = none, the
   // default). Not owned; must outlive the plant's evaluations.
   void set_measurement_store(MeasurementStore* store) { store_ = store; }
+
+  // Keeps the trace and the memo (true, the default), or neither: then the plant's memory does
+  // not grow with its evaluations (a sweep of a million distinct points whose measurements go to
+  // a MeasurementStore), every point is measured even when it repeats one, and Evaluate /
+  // EvaluateBatch results, calls(), evaluations() and best() are as before. Set it before the
+  // first evaluation.
+  void set_keep_trace(bool keep) { keep_trace_ = keep; }
+  bool keeps_trace() const { return keep_trace_; }
 
  protected:
   using Measurement = PlantMeasurement;
@@ -136,9 +155,12 @@ class Plant {
   PlantBudget budget_;
   std::map<std::string, int> memo_;  // Snapped point -> trace index.
   std::vector<Evaluation> trace_;
+  bool keep_trace_ = true;
+  int calls_ = 0;
   int evaluations_ = 0;
   int frame_ = 0;
-  int best_index_ = -1;
+  Evaluation best_;  // A copy, valid when has_best_, so that it needs no trace.
+  bool has_best_ = false;
   std::chrono::steady_clock::time_point start_;
   MeasurementStore* store_ = nullptr;
 };
@@ -150,8 +172,8 @@ class FunctionPlant : public Plant {
   struct Axis {
     std::string name;
     double lo = 0.0, hi = 1.0;
-    double step = 0.0;  // Lattice step in the axis's own units; 0 = continuous.
-    double start = 0.0; // DefaultPoint() value.
+    double step = 0.0;   // Lattice step in the axis's own units; 0 = continuous.
+    double start = 0.0;  // DefaultPoint() value.
   };
   using CostFunction = std::function<double(const std::vector<double>& values)>;
 

@@ -1,6 +1,7 @@
 // Umbrella header of the stereoloop core library.
 #pragma once
 
+#include "stereoloop/actuator_space.h"
 #include "stereoloop/adaptive_matcher.h"
 #include "stereoloop/camera.h"
 #include "stereoloop/config.h"
