@@ -124,37 +124,10 @@ void RunBaseline(const JobSpec& job, const Scene& scene, Json* record) {
   (*record)["baselines"] = baselines;
 }
 
-// The oracle's grid on each axis: m evenly spaced normalised values, snapped, without repeats.
+// The oracle's grid: m evenly spaced normalised values per axis, snapped, without repeats
+// (ActuatorSpace::Thin).
 std::vector<std::vector<double>> OracleGrid(const MatcherPlant& plant, int max_points) {
-  const int n = plant.dimension();
-  const int per_axis =
-      std::max(2, static_cast<int>(std::floor(std::pow(max_points, 1.0 / n) + 1e-9)));
-  std::vector<std::vector<double>> axes(n);
-  for (int i = 0; i < n; ++i) {
-    std::set<double> values;
-    const double step = plant.LatticeStep(i);
-    const int lattice = step > 0.0 ? static_cast<int>(std::llround(1.0 / step)) + 1 : per_axis;
-    const int m = std::min(per_axis, std::max(2, lattice));
-    for (int k = 0; k < m; ++k) {
-      std::vector<double> x(n, 0.0);
-      x[i] = static_cast<double>(k) / (m - 1);
-      values.insert(plant.Snap(x)[i]);
-    }
-    axes[i].assign(values.begin(), values.end());
-  }
-  std::vector<std::vector<double>> points = {{}};
-  for (int i = 0; i < n; ++i) {
-    std::vector<std::vector<double>> next;
-    for (const auto& p : points) {
-      for (const double v : axes[i]) {
-        auto q = p;
-        q.push_back(v);
-        next.push_back(std::move(q));
-      }
-    }
-    points = std::move(next);
-  }
-  return points;
+  return plant.space().Thin(max_points);
 }
 
 void RunOracle(const JobSpec& job, const Scene& scene, Json* record) {

@@ -137,26 +137,14 @@ enum class StopReason { kNone, kBudget, kUserSuccess, kUserFailure, kExhaustive,
 // Lattices up to this many points are tracked for the exhaustive stop (see RunState).
 constexpr double kMaxTrackedLattice = 1e6;
 
-// The number of points of the plant's product lattice; 0 when an axis is continuous or the
-// lattice is too large to track.
+// The number of points of the plant's product lattice (Plant::LatticeValues); 0 when an axis is
+// continuous or the lattice is too large to track.
 std::size_t LatticeSize(const Plant& plant) {
   double size = 1.0;
-  std::vector<double> probe = plant.DefaultPoint();
   for (int i = 0; i < plant.dimension(); ++i) {
     const double h = plant.LatticeStep(i);
     if (!(h > 0.0) || 2.0 / h > kMaxTrackedLattice) return 0;
-    // Count the distinct snapped values of samples half a step apart: none is missed.
-    std::vector<double> values;
-    const int samples = static_cast<int>(std::ceil(2.0 / h)) + 1;
-    for (int k = 0; k <= samples; ++k) {
-      probe[i] = std::min(1.0, 0.5 * k * h);
-      values.push_back(plant.Snap(probe)[i]);
-    }
-    std::sort(values.begin(), values.end());
-    values.erase(std::unique(values.begin(), values.end(),
-                             [&](double a, double b) { return b - a <= 1e-6 * h; }),
-                 values.end());
-    size *= static_cast<double>(values.size());
+    size *= static_cast<double>(plant.LatticeValues(i).size());
     if (size > kMaxTrackedLattice) return 0;
   }
   return static_cast<std::size_t>(size);

@@ -167,18 +167,7 @@ std::vector<double> SweepController::AxisValues(const Plant& plant, int i) const
   std::vector<double> probe = plant.DefaultPoint();
   std::vector<double> values;
   if (h > 0.0) {
-    // Sample at half steps and snap: every legal value has a sample within a quarter step, so
-    // none is missed, whatever the lattice's offset from the box ends.
-    const int samples = static_cast<int>(std::ceil(2.0 / h)) + 1;
-    for (int k = 0; k <= samples; ++k) {
-      probe[i] = std::min(1.0, 0.5 * k * h);
-      values.push_back(plant.Snap(probe)[i]);
-    }
-    std::sort(values.begin(), values.end());
-    const double tolerance = 1e-6 * h;
-    values.erase(std::unique(values.begin(), values.end(),
-                             [&](double a, double b) { return b - a <= tolerance; }),
-                 values.end());
+    values = plant.LatticeValues(i);
     const auto step = static_cast<std::size_t>(AxisStep(i));
     if (step > 1) {
       std::vector<double> thinned;
