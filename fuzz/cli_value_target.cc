@@ -18,14 +18,13 @@
 #include "fuzz_target.h"
 #include "matcher_options.h"
 #include "scene_options.h"
+#include "stereoloop/actuator_space.h"
 #include "stereoloop/camera.h"
 #include "stereoloop/controller.h"
 #include "stereoloop/horopter.h"
 #include "stereoloop/matcher.h"
-#include "stereoloop/matcher_plant.h"
 #include "stereoloop/objective.h"
 #include "stereoloop/registry.h"
-#include "sweep_grid.h"
 
 namespace stereoloop::fuzz {
 
@@ -60,10 +59,10 @@ void FuzzCliValue(std::string_view input) {
     cli::CheckDomains(spec, {{name, v}});
     Require(spec.Get(name).Accepts(v), "--set accepted an out-of-domain value for " + name);
   } else if (flag == "sweep-actuator") {
-    const cli::ActuatorRange range = cli::ParseActuator(SpecOf("opencv-bm"), value);
-    Require(!range.values.empty() && range.lo <= range.hi, "sweep --actuator: empty range");
-    const cli::SweepGrid grid({range});
-    Require(grid.size() == static_cast<long>(range.values.size()), "grid size");
+    const Actuator a = ActuatorSpace::Parse(value, SpecOf("opencv-bm"), ActuatorForm::kGrid);
+    const ActuatorSpace grid(SpecOf("opencv-bm"), {a});
+    Require(grid.AxisSize(0) > 0 && a.lo <= a.hi, "sweep --actuator: empty range");
+    Require(grid.CheckGridSize() == grid.AxisSize(0), "grid size");
   } else if (flag == "tune-actuator") {
     const Actuator a = Actuator::Parse(value, SpecOf("opencv-bm"));
     Require(std::isfinite(a.lo) && std::isfinite(a.hi) && a.lo <= a.hi,

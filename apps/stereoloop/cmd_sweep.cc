@@ -1,17 +1,14 @@
-// stereoloop sweep: metrics over a grid of parameter values, evaluated in parallel on TBB.
+// stereoloop sweep: metrics over a grid of parameter values (an ActuatorSpace's grid), measured
+// by a MatcherPlant in parallel batches (EvaluateBatch on TBB, one matcher clone per worker).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <thread>
-
 #include <nlohmann/json.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
+#include <set>
+#include <thread>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -24,10 +21,10 @@
 #include "progress.h"
 #include "run_fingerprint.h"
 #include "scene_options.h"
+#include "stereoloop/actuator_space.h"
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
-#include "stereoloop/observation.h"
-#include "sweep_grid.h"
+#include "stereoloop/matcher_plant.h"
 #include "sweep_results.h"
 
 namespace fs = std::filesystem;
@@ -64,7 +61,7 @@ struct SweepOptions {
       why = "--threads " + std::to_string(threads) + ": must be >= 1 (or 0 for all cores)";
     }
     for (const auto& a : actuators) {
-      if (why.empty()) CheckActuatorSyntax(a, &why);
+      if (why.empty()) ActuatorSpace::CheckSyntax(a, ActuatorForm::kGrid, &why);
     }
     if (why.empty()) return true;
     if (error) *error = why;
@@ -78,36 +75,23 @@ struct PointResult {
   std::string status;               // "ok", "undefined: ..." or "error: ...".
 };
 
-// What each worker thread owns: its matcher (not re-entrant) and metric instances.
-struct Worker {
-  std::unique_ptr<Matcher> matcher;
-  std::vector<SelectedMetric> metrics;
-};
-
-PointResult EvaluatePoint(Worker& worker, const Scene& scene, const ParameterSet& params) {
+// What the plant measured at a point, as the sweep reports it.
+PointResult ToPointResult(const PlantMeasurement& m, const std::vector<SelectedMetric>& metrics) {
   PointResult result;
-  std::string why;
-  if (!worker.matcher->Spec().Validate(params, scene.pair.size(), &why)) {
-    result.status = "error: " + why;
+  if (!m.failure.empty()) {
+    // A failing point (a broken rule, an OpenCV error) is a result, not a crash.
+    result.status = "error: " + m.failure;
     return result;
   }
-  try {
-    Disparity disparity = worker.matcher->Compute(scene.pair, params);
-    disparity.roi = scene.roi;
-    const Observation observation(scene.pair, std::move(disparity), scene.horopter,
-                                  MatchSource{worker.matcher.get(), params});
-    std::string undefined;
-    for (const auto& m : worker.metrics) {
-      result.values.push_back(m.metric->Evaluate(observation));
-      const std::string reason = NonNumberReason(result.values.back());
-      if (!reason.empty()) undefined += (undefined.empty() ? "" : "; ") + m.name + " (" + reason + ")";
+  std::string undefined;
+  for (const auto& metric : metrics) {
+    result.values.push_back(m.metrics.at(metric.name));
+    const std::string reason = NonNumberReason(result.values.back());
+    if (!reason.empty()) {
+      undefined += (undefined.empty() ? "" : "; ") + metric.name + " (" + reason + ")";
     }
-    result.status = undefined.empty() ? "ok" : "undefined: " + undefined;
-  } catch (const std::exception& e) {
-    // A failing point (a rule the spec could not check, an OpenCV error) is a result, not a crash.
-    result.values.clear();
-    result.status = std::string("error: ") + e.what();
   }
+  result.status = undefined.empty() ? "ok" : "undefined: " + undefined;
   return result;
 }
 
@@ -120,18 +104,15 @@ EvaluationJournal::Json PointRecord(long index, const std::vector<double>& point
   for (const MetricValue& v : r.values) values.push_back(MetricValueToJournal(v));
   EvaluationJournal::Json coordinates = EvaluationJournal::Json::array();
   for (double v : point) coordinates.push_back(EvaluationJournal::Number(v));
-  return {{"index", index},
-          {"point", coordinates},
-          {"status", r.status},
-          {"values", values}};
+  return {{"index", index}, {"point", coordinates}, {"status", r.status}, {"values", values}};
 }
 
 // A journal record of `grid` with `metric_count` metrics back as a result; false (and nothing
 // set) when it is not one: another index range, point or metric count.
-bool ReadPointRecord(const EvaluationJournal::Json& record, const SweepGrid& grid,
+bool ReadPointRecord(const EvaluationJournal::Json& record, const ActuatorSpace& grid,
                      std::size_t metric_count, long* index, PointResult* result) {
   const long i = record.at("index").get<long>();
-  if (i < 0 || i >= grid.size()) return false;
+  if (i < 0 || i >= grid.GridSize()) return false;
   const std::vector<double> point = grid.Point(i);
   const auto& coordinates = record.at("point");
   if (coordinates.size() != point.size()) return false;
@@ -147,6 +128,44 @@ bool ReadPointRecord(const EvaluationJournal::Json& record, const SweepGrid& gri
   return true;
 }
 
+// Where the plant's measurements go: each point's numbers into SweepResults (which sweep.csv is
+// written from) and its record into the journal, as soon as it is measured, from the worker that
+// measured it; nothing else of a point is kept. The sweep gives the plant only the points its
+// journal lacks, so Find has nothing to serve.
+class SweepStore : public MeasurementStore {
+ public:
+  SweepStore(const ActuatorSpace& grid, const std::vector<SelectedMetric>& metrics,
+             EvaluationJournal* journal, SweepResults* results, Progress* progress)
+      : grid_(grid), metrics_(metrics), journal_(journal), results_(results), progress_(progress) {}
+
+  bool Find(int /*frame*/, const std::vector<double>& /*snapped*/, PlantMeasurement* /*m*/,
+            double* /*seconds*/) override {
+    return false;
+  }
+
+  void Record(int /*frame*/, const std::vector<double>& snapped, const PlantMeasurement& m,
+              double /*seconds*/) override {
+    const std::vector<double> point = grid_.Values(snapped);
+    const long index = grid_.IndexOf(point);
+    if (index < 0) throw Error("sweep: the plant measured a point off the grid");
+    const PointResult r = ToPointResult(m, metrics_);
+    journal_->Append(PointRecord(index, point, r));  // Serialised inside.
+    results_->Set(index, r.values, r.status);
+    progress_->Advance();
+  }
+
+ private:
+  const ActuatorSpace& grid_;
+  const std::vector<SelectedMetric>& metrics_;
+  EvaluationJournal* journal_;
+  SweepResults* results_;
+  Progress* progress_;
+};
+
+// Points handed to the plant per EvaluateBatch: enough to keep every thread busy, few enough that
+// the batch's results (one Evaluation each) stay small.
+constexpr std::size_t kBatchPoints = 1024;
+
 bool Better(Direction direction, double a, double b) {
   return direction == Direction::kMaximize ? a > b : a < b;
 }
@@ -155,13 +174,14 @@ bool Better(Direction direction, double a, double b) {
 
 int RunSweep(int argc, char** argv) {
   SweepOptions options;
-  CLI::App app{"Evaluate metrics over the grid of all --actuator values (cartesian product), in "
-               "parallel. Writes into --out: sweep.csv (one row per point, in grid order), "
-               "sweep.json (inputs and the best point per metric) and sweep.png (each metric "
-               "against the first actuator; needs python3 with matplotlib). Each finished point is "
-               "appended to sweep.journal.jsonl: a rerun of the same command after a kill "
-               "evaluates only the points missing there.",
-               "stereoloop sweep"};
+  CLI::App app{
+      "Evaluate metrics over the grid of all --actuator values (cartesian product), in "
+      "parallel. Writes into --out: sweep.csv (one row per point, in grid order), "
+      "sweep.json (inputs and the best point per metric) and sweep.png (each metric "
+      "against the first actuator; needs python3 with matplotlib). Each finished point is "
+      "appended to sweep.journal.jsonl: a rerun of the same command after a kill "
+      "evaluates only the points missing there.",
+      "stereoloop sweep"};
   options.scene.AddFlags(&app);
   options.matcher.AddFlags(&app);
   app.add_option("--actuator", options.actuators,
@@ -186,17 +206,28 @@ int RunSweep(int argc, char** argv) {
   const StereoPair& pair = scene.pair;
   ConfiguredMatcher configured = ConfigureMatcher(options.matcher);
   const ParameterSpec& spec = configured.matcher->Spec();
-  std::vector<ActuatorRange> axes;
-  for (const auto& a : options.actuators) axes.push_back(ParseActuator(spec, a));
-  const SweepGrid grid(std::move(axes));
+  std::vector<Actuator> axes;
+  for (const auto& a : options.actuators) {
+    axes.push_back(ActuatorSpace::Parse(a, spec, ActuatorForm::kGrid));
+  }
+  std::set<std::string> named;
+  for (const auto& a : axes) {
+    if (!named.insert(a.name).second) {
+      throw InvalidArgument("--actuator " + a.name + " is given twice; name each parameter once");
+    }
+  }
+  const ActuatorSpace grid(spec, std::move(axes));
+  const long points = grid.CheckGridSize();
   // The fixed parameters must be legal on their own; rules between parameters are checked per
   // point, since a rule may hold for some grid points and not for others.
   ParameterSet fixed = configured.parameters;
-  for (const auto& axis : grid.axes()) fixed.erase(axis.name);
+  for (const auto& axis : grid.actuators()) fixed.erase(axis.name);
   CheckDomains(spec, fixed);
   // Warn only if even the widest search range of the grid misses the scene's disparities.
   ParameterSet widest = configured.parameters;
-  for (const auto& axis : grid.axes()) widest[axis.name] = axis.values.back();
+  for (int i = 0; i < grid.dimension(); ++i) {
+    widest[grid.actuator(i).name] = grid.AxisValues(i).back();
+  }
   WarnIfSearchRangeTooSmall(pair, spec, widest);
 
   const std::vector<SelectedMetric> metrics =
@@ -209,20 +240,20 @@ int RunSweep(int argc, char** argv) {
   std::cout << "scene:    " << pair.name << " (" << pair.size().width << "x" << pair.size().height
             << ")\nhoropter: " << scene.DescribeHoropter() << "\nmatcher:  " << configured.name
             << " " << FormatParameters(spec, fixed) << "\ngrid:     ";
-  for (const auto& axis : grid.axes()) {
-    std::cout << axis.name << " (" << axis.values.size() << " values) ";
+  for (int i = 0; i < grid.dimension(); ++i) {
+    std::cout << grid.actuator(i).name << " (" << grid.AxisSize(i) << " values) ";
   }
-  std::cout << "= " << grid.size() << " points on " << threads << " thread(s)\n" << std::flush;
+  std::cout << "= " << points << " points on " << threads << " thread(s)\n" << std::flush;
 
   // ---- the journal: points finished by an earlier run of the same sweep -------------------
   // Everything that determines the results (not --threads, --out or --no-plot).
   Json metric_names = Json::array();
   for (const auto& m : metrics) metric_names.push_back(m.name);
   Json grid_json = Json::array();
-  for (const auto& axis : grid.axes()) {
+  for (int i = 0; i < grid.dimension(); ++i) {
     Json values = Json::array();
-    for (double v : axis.values) values.push_back(EvaluationJournal::Number(v));
-    grid_json.push_back({{"name", axis.name}, {"values", values}});
+    for (double v : grid.AxisValues(i)) values.push_back(EvaluationJournal::Number(v));
+    grid_json.push_back({{"name", grid.actuator(i).name}, {"values", values}});
   }
   const Json run = {{"scene", SceneFingerprintJson(options.scene, scene)},
                     {"matcher", configured.name},
@@ -231,8 +262,8 @@ int RunSweep(int argc, char** argv) {
                     {"metrics", metric_names}};
   // Per point only numbers and a status index are kept (the disparity and the observation die
   // with the evaluation), so memory grows by about 8 bytes per metric and point.
-  SweepResults results(grid.size(), metrics.size());
-  std::vector<char> done(static_cast<std::size_t>(grid.size()), 0);
+  SweepResults results(points, metrics.size());
+  std::vector<char> done(static_cast<std::size_t>(points), 0);
   const auto read_record = [&](const EvaluationJournal::Json& record, long* index,
                                PointResult* result) {
     return ReadPointRecord(record, grid, metrics.size(), index, result);
@@ -263,11 +294,11 @@ int RunSweep(int argc, char** argv) {
     results.Set(index, r.values, r.status);
   }
   std::vector<long> todo;
-  for (long i = 0; i < grid.size(); ++i) {
+  for (long i = 0; i < points; ++i) {
     if (!done[static_cast<std::size_t>(i)]) todo.push_back(i);
   }
   if (resumed > 0) {
-    std::cout << "resumed:  " << resumed << " of " << grid.size() << " points from "
+    std::cout << "resumed:  " << resumed << " of " << points << " points from "
               << journal.path().string() << "; evaluating the other " << todo.size() << "\n"
               << std::flush;
   }
@@ -275,36 +306,38 @@ int RunSweep(int argc, char** argv) {
   // ---- evaluation -------------------------------------------------------------------------
   const auto start = std::chrono::steady_clock::now();
   if (!todo.empty()) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
-                              static_cast<std::size_t>(threads));
-    const Matcher& prototype = *configured.matcher;
-    tbb::enumerable_thread_specific<Worker> workers(
-        [&] { return Worker{prototype.Clone(), CloneMetrics(metrics)}; });
+    // Only the metrics are recorded (an objective without terms costs 0 everywhere), and the
+    // plant keeps no trace: each measurement goes to the store, so memory does not grow with
+    // the grid beyond SweepResults.
+    MatcherPlant::Options plant_options;
+    plant_options.budget.max_evaluations = static_cast<int>(todo.size());
+    plant_options.budget.threads = threads;
+    for (const auto& m : metrics) plant_options.extra_metrics.push_back(m.name);
+    plant_options.horopter = scene.horopter;
+    plant_options.roi = scene.roi;
+    plant_options.record_failures = true;
+    MatcherPlant plant(pair, configured.matcher->Clone(), fixed, grid.actuators(), Objective(),
+                       plant_options);
+    plant.set_keep_trace(false);
     Progress progress("sweep", static_cast<long>(todo.size()));
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, todo.size(), 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          Worker& worker = workers.local();
-          for (std::size_t t = range.begin(); t != range.end(); ++t) {
-            const long i = todo[t];
-            ParameterSet params = configured.parameters;
-            const std::vector<double> point = grid.Point(i);
-            for (std::size_t k = 0; k < point.size(); ++k) {
-              params[grid.axes()[k].name] = point[k];
-            }
-            const PointResult r = EvaluatePoint(worker, scene, params);
-            journal.Append(PointRecord(i, point, r));  // Serialised inside.
-            results.Set(i, r.values, r.status);
-            progress.Advance();
-          }
-        });
+    SweepStore store(grid, metrics, &journal, &results, &progress);
+    plant.set_measurement_store(&store);
+    std::vector<std::vector<double>> batch;
+    for (std::size_t t = 0; t < todo.size(); t += kBatchPoints) {
+      batch.clear();
+      for (std::size_t k = t; k < std::min(todo.size(), t + kBatchPoints); ++k) {
+        batch.push_back(grid.ToNormalized(grid.Point(todo[k])));
+      }
+      plant.EvaluateBatch(batch);
+    }
     progress.Finish();
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   // ---- sweep.csv --------------------------------------------------------------------------
   std::vector<std::string> header;
-  for (const auto& axis : grid.axes()) header.push_back(axis.name);
+  for (const auto& axis : grid.actuators()) header.push_back(axis.name);
   for (const auto& m : metrics) header.push_back(m.name);
   header.push_back("status");
   long failed = 0;
@@ -315,7 +348,7 @@ int RunSweep(int argc, char** argv) {
     if (!out) throw IoError("cannot write '" + csv_path.string() + "': cannot open a file there");
     out << CsvRow(header);
     std::vector<std::string> row;
-    for (long i = 0; i < grid.size(); ++i) {
+    for (long i = 0; i < points; ++i) {
       row.clear();
       for (double v : grid.Point(i)) row.push_back(FormatNumber(v));
       for (std::size_t k = 0; k < metrics.size(); ++k) {
@@ -332,27 +365,28 @@ int RunSweep(int argc, char** argv) {
 
   // ---- sweep.json -------------------------------------------------------------------------
   Json actuators = Json::array();
-  for (const auto& axis : grid.axes()) {
+  for (int i = 0; i < grid.dimension(); ++i) {
+    const Actuator& axis = grid.actuator(i);
     const Parameter& p = spec.Get(axis.name);
     Json values = Json::array();
-    for (double v : axis.values) values.push_back(ParameterValueJson(p, v));
+    for (double v : grid.AxisValues(i)) values.push_back(ParameterValueJson(p, v));
     actuators.push_back({{"name", axis.name},
                          {"lo", ParameterValueJson(p, axis.lo)},
                          {"hi", ParameterValueJson(p, axis.hi)},
-                         {"step", axis.step},
+                         {"step", grid.GridStep(i)},
                          {"values", values}});
   }
   Json best = Json::object();
-  std::cout << "done:     " << grid.size() << " points"
+  std::cout << "done:     " << points << " points"
             << (resumed > 0 ? " (" + std::to_string(todo.size()) + " evaluated by this run)"
                             : std::string())
             << " in " << FormatDuration(wall) << " (" << failed << " failed)\nbest:\n";
   for (std::size_t k = 0; k < metrics.size(); ++k) {
     long best_index = -1;
-    for (long i = 0; i < grid.size(); ++i) {
+    for (long i = 0; i < points; ++i) {
       if (!results.has_value(i, k)) continue;
-      if (best_index < 0 || Better(metrics[k].info.direction, results.value(i, k),
-                                   results.value(best_index, k))) {
+      if (best_index < 0 ||
+          Better(metrics[k].info.direction, results.value(i, k), results.value(best_index, k))) {
         best_index = i;
       }
     }
@@ -365,7 +399,7 @@ int RunSweep(int argc, char** argv) {
     const std::vector<double> point = grid.Point(best_index);
     std::string where;
     for (std::size_t a = 0; a < point.size(); ++a) {
-      const Parameter& p = spec.Get(grid.axes()[a].name);
+      const Parameter& p = spec.Get(grid.actuator(static_cast<int>(a)).name);
       at[p.name] = ParameterValueJson(p, point[a]);
       where += (where.empty() ? "" : " ") + p.name + "=" + p.Format(point[a]);
     }
@@ -381,9 +415,8 @@ int RunSweep(int argc, char** argv) {
   }
   Json metric_info = Json::array();
   for (const auto& m : metrics) {
-    metric_info.push_back({{"name", m.name},
-                           {"unit", m.info.unit},
-                           {"direction", DirectionName(m.info.direction)}});
+    metric_info.push_back(
+        {{"name", m.name}, {"unit", m.info.unit}, {"direction", DirectionName(m.info.direction)}});
   }
   Json summary = {
       {"scene", pair.name},
@@ -394,7 +427,7 @@ int RunSweep(int argc, char** argv) {
       {"fixed_parameters", ParametersJson(spec, fixed)},
       {"actuators", actuators},
       {"metrics", metric_info},
-      {"points", grid.size()},
+      {"points", points},
       {"failed_points", failed},
       {"threads", threads},
       {"seconds", wall},
@@ -408,7 +441,7 @@ int RunSweep(int argc, char** argv) {
     SweepPlotRequest plot;
     plot.csv = csv_path;
     plot.png = out_dir / "sweep.png";
-    plot.actuator_count = static_cast<int>(grid.axes().size());
+    plot.actuator_count = grid.dimension();
     for (const auto& m : metrics) plot.metrics.push_back({m.name, m.info.unit, m.info.direction});
     plot.title = pair.name + ", " + configured.name;
     const std::string why = PlotSweep(plot);
