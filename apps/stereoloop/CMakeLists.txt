@@ -11,8 +11,7 @@ add_library(stereoloop_cli_lib STATIC
   cmd_track.cc
   cmd_tune.cc
   loop_options.cc
-  run_flags.cc
-  sweep_grid.cc)
+  run_flags.cc)
 target_include_directories(stereoloop_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stereoloop_cli_lib PUBLIC
   stereoloop::experiments stereoloop::plugins OpenCV::imgproc OpenCV::imgcodecs CLI11::CLI11
