@@ -9,6 +9,7 @@
 # It knows no concrete plugin: scenes, matchers, metrics and controllers come from libcore's
 # registries (the CLI links the built-ins, the Python module loads them as a module).
 set(STEREOLOOP_EXPERIMENTS_SOURCES
+  src/compare_run.cc
   src/csv.cc
   src/evaluation_journal.cc
   src/experiment_baselines.cc
@@ -27,7 +28,8 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/ros2_yaml.cc
   src/run_fingerprint.cc
   src/scene_options.cc
-  src/sweep_results.cc)
+  src/sweep_results.cc
+  src/tune_run.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
 add_library(stereoloop_experiments SHARED ${STEREOLOOP_EXPERIMENTS_SOURCES})

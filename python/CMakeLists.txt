@@ -60,7 +60,7 @@ if(STEREOLOOP_BUILD_TESTS)
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
               ${CMAKE_CURRENT_SOURCE_DIR}/tests
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set(_environment "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg;STEREOLOOP_PLUGIN_PATH=;PYTHONDONTWRITEBYTECODE=1")
+    set(_environment "PYTHONPATH=${PROJECT_BINARY_DIR}/python;STEREOLOOP_CLI=$<TARGET_FILE:stereoloop_cli>;MPLBACKEND=Agg;STEREOLOOP_PLUGIN_PATH=;PYTHONDONTWRITEBYTECODE=1")
     if(STEREOLOOP_SANITIZER_PRELOAD)
       # The interpreter is not instrumented: the sanitizer runtime goes first, and CPython's own
       # allocations that live until exit are not reported as leaks.

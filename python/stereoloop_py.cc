@@ -17,8 +17,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -26,7 +28,9 @@
 #include <string>
 #include <vector>
 
+#include "stereoloop/experiments/compare_run.h"
 #include "stereoloop/experiments/plot.h"
+#include "stereoloop/experiments/tune_run.h"
 #include "stereoloop/sequence.h"
 #include "stereoloop/stereoloop.h"
 
@@ -270,8 +274,20 @@ std::vector<Actuator> ActuatorsFrom(const py::object& actuators, const Parameter
   return out;
 }
 
-// Offline tuning on one scene, as `stereoloop tune` does it; returns result.json's content (plus
-// "trace", one entry per plant call).
+// A JSON value of the engine (result files, summaries) as Python objects.
+py::object FromJson(const experiments::Json& json) {
+  return py::module_::import("json").attr("loads")(json.dump());
+}
+
+// "12.5:40": a band for the engine's horopter option, exactly (round trip).
+std::string BandText(const std::pair<double, double>& band) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g:%.17g", band.first, band.second);
+  return buf;
+}
+
+// Offline tuning on one scene: the engine `stereoloop tune` runs (experiments::RunTune), with the
+// same defaults; returns result.json's content plus "trace" (one entry per plant call).
 py::dict Tune(const py::object& scene, const std::string& matcher_name, const py::dict& parameters,
               const py::object& actuators, const std::string& objective_text,
               const std::vector<std::string>& constraints, const std::string& controller_name,
@@ -281,98 +297,101 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
   LoadDefaultPluginModules();
   PyScene holder;
   const StereoPair& pair = PairOf(scene, &holder);
-  auto matcher = MatcherRegistry::Instance().Create(matcher_name);
+  const auto matcher = MatcherRegistry::Instance().Create(matcher_name);
   const ParameterSpec& spec = matcher->Spec();
-  LoopSpec loop_spec;
-  loop_spec.matcher = matcher_name;
-  loop_spec.parameters = ParametersFromDict(spec, parameters);
-  loop_spec.preset = preset_name;
+  experiments::TuneOptions tune;
+  tune.pair = &pair;
+  tune.matcher.matcher = matcher_name;
+  tune.matcher.parameters = ParametersFromDict(spec, parameters);
+  if (!horopter.is_none()) {
+    tune.scene.horopter_px = BandText(horopter.cast<std::pair<double, double>>());
+  }
+  LoopSpec& loop = tune.loop;
+  loop.preset = preset_name;
   if (!actuators.is_none()) {
     for (const auto& a : ActuatorsFrom(actuators, spec)) {
       const Parameter& p = spec.Get(a.name);
-      loop_spec.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
+      loop.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
     }
   }
-  loop_spec.objective = objective_text;
-  loop_spec.constraints = constraints;
-  loop_spec.controller = controller_name;
-  for (const auto& [key, value] : options) loop_spec.controller_options.push_back(key + "=" + value);
-  loop_spec.budget.max_evaluations = budget;
-  loop_spec.budget.time_limit_seconds = time_limit;
-  loop_spec.budget.threads = threads;
-  loop_spec.seed = seed;
-  loop_spec.horopter = HoropterFrom(horopter, pair);
-  const std::optional<Horopter> band = loop_spec.horopter;
-  Loop loop = BuildLoop(loop_spec, LoopMode::kOffline, pair);
-  MatcherPlant& plant = *loop.plant;
-  Controller* controller = loop.controller.get();
-  const std::vector<Actuator>& acts = loop.actuators;
-  const Objective& objective = loop.objective;
-  const std::string& source = loop.objective_source;
-  const std::string& note = loop.objective_note;
-  const std::optional<double>& start_voxels = loop.start_voxel_count;
-  MinimizeOptions minimize;
-  minimize.seed = seed;
-  Summary summary;
+  loop.objective = objective_text;
+  loop.constraints = constraints;
+  loop.controller = controller_name;
+  for (const auto& [key, value] : options) loop.controller_options.push_back(key + "=" + value);
+  loop.budget.max_evaluations = budget;
+  loop.budget.time_limit_seconds = time_limit;
+  loop.budget.threads = threads;
+  loop.seed = seed;
+  tune.progress = false;
+  tune.keep_trace = true;
+  experiments::TuneOutcome outcome;
   {
     py::gil_scoped_release release;
-    summary = controller->Minimize(plant, minimize);
+    outcome = experiments::RunTune(std::move(tune), nullptr);
   }
-  if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
-    throw Error("controller '" + loop.controller_name + "' ended with " + ToString(summary.termination) +
-                ": " + (summary.message.empty() ? "no usable point" : summary.message));
-  }
-  const ParameterSet best = plant.ToParameters(summary.best_x);
-  std::map<std::string, MetricValue> best_metrics = summary.best_metrics;
-  if (best_metrics.empty() && plant.best()) best_metrics = plant.best()->metrics;
-
-  py::dict metrics, undefined;
-  for (const auto& name : plant.metric_names()) {
-    const auto it = best_metrics.find(name);
-    AddMetric(name, it == best_metrics.end() ? MetricValue::Undefined("not measured") : it->second,
-              &metrics, &undefined);
-  }
-  const ParameterSet start_values = plant.ToParameters(plant.DefaultPoint());
-  py::dict best_actuators, start_actuators;
-  py::list actuator_list;
-  for (const auto& a : acts) {
-    const Parameter& p = spec.Get(a.name);
-    best_actuators[py::str(a.name)] = ParameterObject(p, best.at(a.name));
-    start_actuators[py::str(a.name)] = ParameterObject(p, start_values.at(a.name));
-    actuator_list.append(py::dict("name"_a = a.name, "lo"_a = ParameterObject(p, a.lo),
-                                  "hi"_a = ParameterObject(p, a.hi), "step"_a = p.LatticeStep()));
-  }
-  py::list constraint_list;
-  for (const auto& c : objective.constraints()) constraint_list.append(c.ToString());
+  py::dict result = FromJson(outcome.result);
   py::list trace;
-  for (const Evaluation& e : plant.trace()) {
+  for (const Evaluation& e : outcome.trace) {
     py::dict values;
     for (const auto& [k, v] : e.actuators) values[py::str(k)] = ParameterObject(spec.Get(k), v);
     trace.append(py::dict("index"_a = e.index, "actuators"_a = values, "cost"_a = e.cost.value,
                           "feasible"_a = e.cost.feasible, "cached"_a = e.cached));
   }
-  py::dict result(
-      "controller"_a = loop.controller_name, "termination"_a = ToString(summary.termination),
-      "message"_a = summary.message, "best"_a = ParametersDict(spec, best),
-      "best_actuators"_a = best_actuators, "cost"_a = summary.best_cost, "metrics"_a = metrics,
-      "undefined"_a = undefined, "evaluations"_a = summary.evaluations, "calls"_a = summary.calls,
-      "wall_seconds"_a = summary.wall_seconds, "iterations"_a = summary.iterations.size(),
-      "controller_options"_a = loop.controller_options, "actuators"_a = actuator_list,
-      "objective"_a = objective.ToString(), "constraints"_a = constraint_list,
-      "penalty_weight"_a = objective.penalty_weight(), "objective_source"_a = source);
-  if (!note.empty()) result["objective_note"] = note;
-  if (start_voxels) result["start_voxel_count"] = *start_voxels;
-  result["recorded_metrics"] = plant.metric_names();
-  result["start_actuators"] = start_actuators;
-  result["scene"] = pair.name;
-  result["image_size"] = py::make_tuple(pair.size().width, pair.size().height);
-  result["horopter"] = HoropterObject(band);
-  result["matcher"] = matcher_name;
-  result["seed"] = seed;
-  result["budget"] = py::dict("max_evaluations"_a = budget, "time_limit_seconds"_a = time_limit,
-                              "threads"_a = threads);
   result["trace"] = trace;
   return result;
+}
+
+py::dict CompareDict(const experiments::CompareResult& result, const std::string& out) {
+  const experiments::ReportStats& report = result.report;
+  py::dict d("ok"_a = result.ok, "jobs"_a = result.jobs, "records"_a = report.present,
+             "failed"_a = report.failed, "written"_a = report.written,
+             "warnings"_a = report.warnings,
+             "ran"_a = py::dict("run"_a = result.ran.run, "reused"_a = result.ran.reused,
+                                "failed"_a = result.ran.failed),
+             "out"_a = out);
+  // The summary table as summary.csv holds it, one dict per row.
+  py::list rows;
+  const std::filesystem::path csv = std::filesystem::path(out) / "summary.csv";
+  if (std::filesystem::is_regular_file(csv)) {
+    const py::object file = py::module_::import("builtins").attr("open")(csv.string());
+    for (const auto& row : py::module_::import("csv").attr("DictReader")(file)) rows.append(row);
+    file.attr("close")();
+  }
+  d["summary"] = rows;
+  return d;
+}
+
+// An experiment file run as `stereoloop compare` runs it (experiments::RunCompare): the same
+// files in `out`; returns what the run did and the summary.
+py::dict Compare(const std::string& experiment, const std::string& out, int jobs,
+                 const std::string& shard, bool plots, bool quiet) {
+  LoadDefaultPluginModules();
+  experiments::CompareOptions options;
+  options.experiment = experiment;
+  options.out = out;
+  options.jobs = jobs;
+  options.shard = shard;
+  options.no_plot = !plots;
+  options.quiet = quiet;
+  experiments::CompareResult result;
+  {
+    py::gil_scoped_release release;
+    result = experiments::RunCompare(options, quiet ? nullptr : &std::cout);
+  }
+  return CompareDict(result, out);
+}
+
+// Every preset: {name: {help, actuators, objective, constraints, controller, options, set,
+// recommended_for}}.
+py::dict PresetsDict() {
+  py::dict out;
+  for (const Preset& p : Presets()) {
+    out[py::str(p.name)] =
+        py::dict("help"_a = p.help, "actuators"_a = p.actuators, "objective"_a = p.objective,
+                 "constraints"_a = p.constraints, "controller"_a = p.controller,
+                 "options"_a = p.options, "set"_a = p.set, "recommended_for"_a = p.recommended_for);
+  }
+  return out;
 }
 
 // ---- AdaptiveMatcher ----------------------------------------------------------------------------
@@ -506,6 +525,15 @@ PYBIND11_MODULE(stereoloop, m) {
     }
   });
 
+  m.def("presets", &PresetsDict,
+        "The loop presets (as 'stereoloop tune --preset NAME' takes them): {name: {help, "
+        "actuators, objective, constraints, controller, options, set, recommended_for}}.");
+  m.def("compare", &Compare, "experiment"_a, "out"_a, "jobs"_a = 0, "shard"_a = "",
+        "plots"_a = true, "quiet"_a = true,
+        "Runs an experiment file as 'stereoloop compare EXPERIMENT --out OUT' does (the same "
+        "engine, files and resume): jobs at a time (0 = all cores), shard 'I/N', plots (PNGs), "
+        "quiet (no report on stdout). Returns {ok, jobs, records, failed, written, warnings, "
+        "ran: {run, reused, failed}, out, summary: [one dict per summary.csv row]}.");
   m.def("plugins", &Plugins,
         "Registered plugins: {'matchers': [...], 'metrics': [...], 'scenes': [...], "
         "'controllers': [...]}.");

@@ -4,14 +4,14 @@
 #include <iostream>
 
 #include "cli_common.h"
-#include "run_flags.h"
 #include "commands.h"
+#include "run_flags.h"
 #include "stereoloop/experiments/match_output.h"
 #include "stereoloop/experiments/matcher_options.h"
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/experiments/parameter_config.h"
 #include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/io.h"
+#include "stereoloop/metric_selection.h"
 
 namespace fs = std::filesystem;
 
@@ -41,11 +41,12 @@ struct MatchOptions {
 
 int RunMatch(int argc, char** argv) {
   MatchOptions options;
-  CLI::App app{"Run one matcher on one scene. Writes into --out: disparity.pfm (float px, +inf = "
-               "none), disparity.png (16-bit, 256*d, 0 = none), disparity_color.png, "
-               "segmentation.png (the horopter segmentation), cloud.ply (with a camera) and "
-               "metrics.json.",
-               "stereoloop match"};
+  CLI::App app{
+      "Run one matcher on one scene. Writes into --out: disparity.pfm (float px, +inf = "
+      "none), disparity.png (16-bit, 256*d, 0 = none), disparity_color.png, "
+      "segmentation.png (the horopter segmentation), cloud.ply (with a camera) and "
+      "metrics.json.",
+      "stereoloop match"};
   AddSceneFlags(&app, &options.scene);
   AddMatcherFlags(&app, &options.matcher);
   app.add_option("--metric", options.metrics,

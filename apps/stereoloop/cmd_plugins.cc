@@ -1,16 +1,15 @@
 // stereoloop plugins [--json]: what is registered, with parameters, options, units and origins.
 #include <iostream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "cli_common.h"
 #include "commands.h"
-#include "stereoloop/experiments/json_output.h"
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/controller.h"
+#include "stereoloop/experiments/json_output.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/metric.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
 
@@ -113,9 +112,8 @@ void PrintText(std::ostream& out) {
     out << "  " << Pad(e.name, 16) << e.help << OriginSuffix(e.origin) << "\n";
     const auto matcher = e.factory();
     for (const auto& p : matcher->Spec().parameters()) {
-      out << "      " << Pad(p.name, 20) << Pad(KindName(p.kind), 12)
-          << Pad(p.DescribeDomain(), 34) << Pad("default " + p.Format(p.default_value), 16)
-          << p.help << "\n";
+      out << "      " << Pad(p.name, 20) << Pad(KindName(p.kind), 12) << Pad(p.DescribeDomain(), 34)
+          << Pad("default " + p.Format(p.default_value), 16) << p.help << "\n";
     }
     for (const auto& r : matcher->Spec().rules()) out << "      rule: " << r.description << "\n";
   }
@@ -135,13 +133,11 @@ void PrintText(std::ostream& out) {
   out << "controllers:\n";
   for (const auto& e : ControllerRegistry::Instance().Entries()) {
     const auto controller = e.factory();
-    out << "  " << Pad(e.name, 16) << Pad(controller->SupportsOnline() ? "[offline, online]"
-                                                                       : "[offline]",
-                                           20)
-        << e.help << OriginSuffix(e.origin) << "\n";
+    out << "  " << Pad(e.name, 16)
+        << Pad(controller->SupportsOnline() ? "[offline, online]" : "[offline]", 20) << e.help
+        << OriginSuffix(e.origin) << "\n";
     for (const auto& o : controller->OptionList()) {
-      out << "      " << Pad(o.name, 20) << Pad("default " + o.default_value, 20) << o.help
-          << "\n";
+      out << "      " << Pad(o.name, 20) << Pad("default " + o.default_value, 20) << o.help << "\n";
     }
   }
 }
@@ -150,10 +146,11 @@ void PrintText(std::ostream& out) {
 
 int RunPlugins(int argc, char** argv) {
   PluginsOptions options;
-  CLI::App app{"List every registered plugin: matchers with their parameters, metrics with unit "
-               "and direction, scene sources, controllers with their options; each with its "
-               "origin (built-in or module path).",
-               "stereoloop plugins"};
+  CLI::App app{
+      "List every registered plugin: matchers with their parameters, metrics with unit "
+      "and direction, scene sources, controllers with their options; each with its "
+      "origin (built-in or module path).",
+      "stereoloop plugins"};
   app.add_flag("--json", options.json, "Print one JSON object instead of text");
   ParseArguments(app, argc, argv);
   std::string error;

@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "cli_common.h"
-#include "run_flags.h"
 #include "commands.h"
+#include "run_flags.h"
 #include "stereoloop/actuator_space.h"
 #include "stereoloop/error.h"
 #include "stereoloop/experiments/csv.h"

@@ -6,18 +6,18 @@
 #include <iostream>
 
 #include "cli_common.h"
-#include "run_flags.h"
 #include "commands.h"
+#include "loop_options.h"
+#include "run_flags.h"
+#include "stereoloop/error.h"
 #include "stereoloop/experiments/csv.h"
 #include "stereoloop/experiments/json_output.h"
-#include "loop_options.h"
 #include "stereoloop/experiments/matcher_options.h"
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/experiments/plot.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/scene_options.h"
-#include "stereoloop/error.h"
 #include "stereoloop/io.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/sequence.h"
 
 namespace fs = std::filesystem;

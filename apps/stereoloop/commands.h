@@ -20,8 +20,7 @@ struct Command {
 
 // The table main() dispatches on, in the order `stereoloop --help` lists them.
 inline constexpr Command kCommands[] = {
-    {"plugins", "List the registered matchers, metrics, scene sources and controllers",
-     RunPlugins},
+    {"plugins", "List the registered matchers, metrics, scene sources and controllers", RunPlugins},
     {"match", "Run one matcher on one scene; write disparity, point cloud and metrics", RunMatch},
     {"sweep", "Evaluate metrics over a grid of parameter values (in parallel)", RunSweep},
     {"tune", "Tune matcher parameters in closed loop on one scene; export the best", RunTune},

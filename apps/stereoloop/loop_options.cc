@@ -1,8 +1,8 @@
 #include "loop_options.h"
 
 #include "cli_common.h"
-#include "stereoloop/experiments/csv.h"
 #include "stereoloop/error.h"
+#include "stereoloop/experiments/csv.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/metric_selection.h"
 #include "stereoloop/registry.h"

@@ -51,7 +51,7 @@ int Dispatch(int argc, char** argv) {
   std::vector<std::string> known;
   for (const auto& c : kCommands) known.emplace_back(c.name);
   throw stereoloop::UsageError("unknown command '" + command +
-                                    "' (known: " + stereoloop::Join(known) + ")");
+                               "' (known: " + stereoloop::Join(known) + ")");
 }
 
 }  // namespace

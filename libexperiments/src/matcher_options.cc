@@ -56,6 +56,10 @@ ConfiguredMatcher ConfigureMatcher(const MatcherOptions& options) {
     const auto [name, value] = ParseAssignment(spec, assignment);
     out.parameters[name] = value;
   }
+  for (const auto& [name, value] : options.parameters) {
+    spec.Get(name);  // NotFound listing the parameters.
+    out.parameters[name] = value;
+  }
   return out;
 }
 

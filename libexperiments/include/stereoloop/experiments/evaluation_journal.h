@@ -20,10 +20,9 @@
 #include <filesystem>
 #include <functional>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "stereoloop/experiments/hash.h"
 #include "stereoloop/metric.h"

@@ -1,9 +1,8 @@
 // JSON pieces shared by the subcommands' result files.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/loop.h"

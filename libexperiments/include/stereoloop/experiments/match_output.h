@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/matcher.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/parameter.h"
 
 namespace stereoloop::experiments {

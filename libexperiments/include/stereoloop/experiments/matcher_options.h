@@ -22,6 +22,8 @@ struct MatcherOptions {
   std::vector<std::string> set;
   // A --preset's NAME=VALUE values (Preset::set), applied over the defaults, before --config.
   std::vector<std::string> preset_set;
+  // Values given in code (the Python module's parameters), applied last.
+  ParameterSet parameters;
 
   // Checks that a matcher can be named and that every --set has the form NAME=VALUE.
   bool IsValid(std::string* error) const;

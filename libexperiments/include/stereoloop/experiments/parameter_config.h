@@ -20,14 +20,13 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include <optional>
-
-#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/config.h"
+#include "stereoloop/experiments/scene_options.h"
 #include "stereoloop/parameter.h"
 
 namespace stereoloop::experiments {
@@ -48,7 +47,6 @@ struct ParameterConfig {
 // file that names no matcher.
 ParameterConfig ReadParameterConfig(const std::filesystem::path& file,
                                     const std::string& matcher_hint = "");
-
 
 // Scene keys of a stereoloop config under what was given: `scene` when the options name no
 // source, `horopter` unless `horopter_given` (a horopter flag or argument).

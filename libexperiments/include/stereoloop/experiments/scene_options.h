@@ -1,10 +1,9 @@
 // The scene flags shared by every subcommand that works on a stereo pair.
 #pragma once
 
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 #include "stereoloop/horopter.h"
 #include "stereoloop/stereo_pair.h"
