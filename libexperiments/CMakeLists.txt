@@ -29,6 +29,7 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/run_fingerprint.cc
   src/scene_options.cc
   src/sweep_results.cc
+  src/track_run.cc
   src/tune_run.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 

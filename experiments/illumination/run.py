@@ -59,11 +59,9 @@ STRATEGIES = ["open loop", "online es", "re-tune p8", "re-tune rec"]
 GT = ["gt-bad-2", "gt-density", "gt-err-2"]
 MATCHER = "fast-bm"
 RETUNE_P8 = {"actuators": ["uniquenessRatio"], "controller": "nlopt:LN_SBPLX", "budget": 40}
-# The preset bm-recommended (apps/stereoloop/presets.cc), as tune runs it with no loop flags.
-RETUNE_REC = {"actuators": ["uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
-                            "speckleWindowSize=0:200"],
-              "objective": "density+2*lr-consistency+2*outlier-fraction",
-              "controller": "nlopt:LN_SBPLX", "budget": 150, "fixed": {"speckleRange": 4}}
+# The matcher's recommended preset (bm-recommended), the loop tune runs with no loop flags, taken
+# from the library's preset registry rather than copied.
+RETUNE_REC = {"preset": "bm-recommended", "budget": 150}
 
 
 def write_atomically(path, text):
@@ -93,10 +91,17 @@ def run_track(out, folder, ndisp, schedule):
 
 
 def retune(frame, ndisp, spec):
-    parameters = {"numDisparities": ndisp, **spec.get("fixed", {})}
-    r = stereoloop.tune(frame, matcher=MATCHER, parameters=parameters,
-                        actuators=spec["actuators"], objective=spec.get("objective", ""),
-                        controller=spec["controller"], budget=spec["budget"], threads=1)
+    """One tune of the frame: a preset by name (its fixed parameters, actuators, objective and
+    controller come from stereoloop.presets()), or the loop parts given."""
+    parameters = {"numDisparities": ndisp}
+    if "preset" in spec:
+        assert spec["preset"] in stereoloop.presets(), spec["preset"]
+        r = stereoloop.tune(frame, matcher=MATCHER, parameters=parameters, preset=spec["preset"],
+                            budget=spec["budget"], threads=1)
+    else:
+        r = stereoloop.tune(frame, matcher=MATCHER, parameters=parameters,
+                            actuators=spec["actuators"], objective=spec.get("objective", ""),
+                            controller=spec["controller"], budget=spec["budget"], threads=1)
     return {g: r["metrics"].get(g) for g in GT}, r["best"]
 
 

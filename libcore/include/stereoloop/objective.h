@@ -37,7 +37,7 @@ inline constexpr const char* kDefaultObjectiveMetric = "p8-entropy";
 inline constexpr double kDefaultVoxelFraction = 0.5;
 // The rest of the built-in default loop, the paper's: its controller (always built, offline and
 // online, on integer lattices) and its actuator (over the parameter's whole domain). `tune`
-// replaces all three by a matcher's recommended preset when it has one (apps/stereoloop/presets.h).
+// replaces all three by a matcher's recommended preset when it has one (stereoloop/preset.h).
 inline constexpr const char* kDefaultController = "es";
 inline constexpr const char* kDefaultActuator = "uniquenessRatio";
 // The default objective's constraint for the voxel count measured at the start; nullopt when that
