@@ -26,8 +26,10 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/report.cc
   src/ros2_yaml.cc
   src/run_fingerprint.cc
+  src/run_setup.cc
   src/scene_options.cc
-  src/sweep_results.cc)
+  src/sweep_results.cc
+  src/sweep_run.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
 add_library(stereoloop_experiments SHARED ${STEREOLOOP_EXPERIMENTS_SOURCES})

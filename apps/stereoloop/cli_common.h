@@ -1,10 +1,9 @@
 // Pieces every subcommand shares: the usage-error type, argument parsing, small text helpers.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "stereoloop/error.h"
 #include "stereoloop/text.h"
@@ -33,6 +32,12 @@ void ParseArguments(CLI::App& app, int argc, char** argv);
 
 // Throws UsageError(error) when `valid` is false; the COLMAP-style IsValid gate before any work.
 void RequireValid(bool valid, const std::string& error);
-
+// The same for an options struct: throws UsageError(message) when options.IsValid(&message) is
+// false.
+template <typename Options>
+void RequireValid(const Options& options) {
+  std::string error;
+  RequireValid(options.IsValid(&error), error);
+}
 
 }  // namespace stereoloop::cli

@@ -4,14 +4,14 @@
 #include <iostream>
 
 #include "cli_common.h"
-#include "run_flags.h"
 #include "commands.h"
+#include "run_flags.h"
 #include "stereoloop/experiments/match_output.h"
 #include "stereoloop/experiments/matcher_options.h"
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/experiments/parameter_config.h"
+#include "stereoloop/experiments/run_setup.h"
 #include "stereoloop/experiments/scene_options.h"
-#include "stereoloop/io.h"
+#include "stereoloop/metric_selection.h"
 
 namespace fs = std::filesystem;
 
@@ -41,11 +41,12 @@ struct MatchOptions {
 
 int RunMatch(int argc, char** argv) {
   MatchOptions options;
-  CLI::App app{"Run one matcher on one scene. Writes into --out: disparity.pfm (float px, +inf = "
-               "none), disparity.png (16-bit, 256*d, 0 = none), disparity_color.png, "
-               "segmentation.png (the horopter segmentation), cloud.ply (with a camera) and "
-               "metrics.json.",
-               "stereoloop match"};
+  CLI::App app{
+      "Run one matcher on one scene. Writes into --out: disparity.pfm (float px, +inf = "
+      "none), disparity.png (16-bit, 256*d, 0 = none), disparity_color.png, "
+      "segmentation.png (the horopter segmentation), cloud.ply (with a camera) and "
+      "metrics.json.",
+      "stereoloop match"};
   AddSceneFlags(&app, &options.scene);
   AddMatcherFlags(&app, &options.matcher);
   app.add_option("--metric", options.metrics,
@@ -59,15 +60,14 @@ int RunMatch(int argc, char** argv) {
         ReadParameterConfig(options.matcher.config, options.matcher.matcher);
     if (config.run) ApplyRunConfigToScene(*config.run, app, &options.scene);
   }
-  std::string error;
-  RequireValid(options.IsValid(&error), error);
+  RequireValid(options);
 
   const fs::path out_dir(options.out);
-  EnsureOutputDirectory(out_dir);
-  const Scene scene = LoadSceneFromOptions(options.scene);
+  const RunSetup setup = SetUpRun(out_dir, options.scene, options.matcher);
+  const Scene& scene = setup.scene;
   const StereoPair& pair = scene.pair;
-  ConfiguredMatcher configured = ConfigureMatcher(options.matcher);
-  const ParameterSpec& spec = configured.matcher->Spec();
+  const ConfiguredMatcher& configured = setup.configured;
+  const ParameterSpec& spec = setup.spec();
   spec.CheckValid(configured.parameters, pair.size());
   WarnIfSearchRangeTooSmall(pair, spec, configured.parameters);
 
