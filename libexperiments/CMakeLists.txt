@@ -28,6 +28,7 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/run_fingerprint.cc
   src/run_setup.cc
   src/scene_options.cc
+  src/sweep_files.cc
   src/sweep_results.cc
   src/sweep_run.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")

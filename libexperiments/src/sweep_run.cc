@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <fstream>
 #include <set>
 #include <system_error>
 #include <thread>
@@ -11,17 +9,14 @@
 
 #include "stereoloop/actuator_space.h"
 #include "stereoloop/error.h"
-#include "stereoloop/experiments/csv.h"
 #include "stereoloop/experiments/evaluation_journal.h"
 #include "stereoloop/experiments/json_output.h"
-#include "stereoloop/experiments/plot.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/run_fingerprint.h"
-#include "stereoloop/experiments/run_setup.h"
 #include "stereoloop/experiments/sweep_results.h"
-#include "stereoloop/io.h"
 #include "stereoloop/matcher_plant.h"
 #include "stereoloop/metric_selection.h"
+#include "sweep_files.h"
 
 namespace fs = std::filesystem;
 
@@ -53,20 +48,6 @@ constexpr const char* kJournalFile = "sweep.journal.jsonl";
 // Points handed to the plant per EvaluateBatch: enough to keep every thread busy, few enough that
 // the batch's results (one Evaluation each) stay small.
 constexpr std::size_t kBatchPoints = 1024;
-
-// The sweep resolved from its options: everything the evaluation and the files need.
-struct Sweep {
-  fs::path out_dir;
-  RunSetup setup;
-  ActuatorSpace grid;
-  long points = 0;
-  ParameterSet fixed;  // The matcher's parameters without the swept ones.
-  std::vector<SelectedMetric> metrics;
-  int threads = 0;
-
-  const StereoPair& pair() const { return setup.scene.pair; }
-  const ParameterSpec& spec() const { return setup.spec(); }
-};
 
 // One point's outcome, until SweepResults stores it compactly.
 struct PointResult {
@@ -305,164 +286,6 @@ void Evaluate(const Sweep& sweep, const std::vector<long>& todo, EvaluationJourn
   progress.Finish();
 }
 
-// ---- sweep.csv ------------------------------------------------------------------------------
-
-// Writes `path`, streamed row by row into the temporary file (the table is never held as one
-// string); returns the number of failed points.
-long WriteCsv(const fs::path& path, const Sweep& sweep, const SweepResults& results) {
-  std::vector<std::string> header;
-  for (const auto& axis : sweep.grid.actuators()) header.push_back(axis.name);
-  for (const auto& m : sweep.metrics) header.push_back(m.name);
-  header.push_back("status");
-  long failed = 0;
-  WriteAtomically(path, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw IoError("cannot write '" + path.string() + "': cannot open a file there");
-    out << CsvRow(header);
-    std::vector<std::string> row;
-    for (long i = 0; i < sweep.points; ++i) {
-      row.clear();
-      for (double v : sweep.grid.Point(i)) row.push_back(FormatNumber(v));
-      for (std::size_t k = 0; k < sweep.metrics.size(); ++k) {
-        // Undefined and non-finite values are empty cells; "status" says why.
-        row.push_back(results.has_value(i, k) ? FormatNumber(results.value(i, k)) : "");
-      }
-      row.push_back(results.status(i));
-      if (results.failed(i)) ++failed;
-      out << CsvRow(row);
-    }
-    out.flush();
-    if (!out) throw IoError("cannot write '" + path.string() + "' (disk full?)");
-  });
-  return failed;
-}
-
-// ---- the best point per metric --------------------------------------------------------------
-
-bool Better(Direction direction, double a, double b) {
-  return direction == Direction::kMaximize ? a > b : a < b;
-}
-
-SweepBest FindBest(const Sweep& sweep, const SweepResults& results, std::size_t k) {
-  const SelectedMetric& metric = sweep.metrics[k];
-  SweepBest best;
-  best.metric = metric.name;
-  best.unit = metric.info.unit;
-  best.direction = metric.info.direction;
-  long best_index = -1;
-  for (long i = 0; i < sweep.points; ++i) {
-    if (!results.has_value(i, k)) continue;
-    if (best_index < 0 ||
-        Better(metric.info.direction, results.value(i, k), results.value(best_index, k))) {
-      best_index = i;
-    }
-  }
-  if (best_index < 0) return best;
-  best.found = true;
-  best.value = results.value(best_index, k);
-  best.row = best_index + 1;
-  best.point = sweep.grid.Point(best_index);
-  for (std::size_t a = 0; a < best.point.size(); ++a) {
-    const Parameter& p = sweep.spec().Get(sweep.grid.actuator(static_cast<int>(a)).name);
-    best.parameters +=
-        (best.parameters.empty() ? "" : " ") + p.name + "=" + p.Format(best.point[a]);
-  }
-  return best;
-}
-
-// ---- sweep.json -----------------------------------------------------------------------------
-
-Json ActuatorsJson(const Sweep& sweep) {
-  Json actuators = Json::array();
-  for (int i = 0; i < sweep.grid.dimension(); ++i) {
-    const Actuator& axis = sweep.grid.actuator(i);
-    const Parameter& p = sweep.spec().Get(axis.name);
-    Json values = Json::array();
-    for (double v : sweep.grid.AxisValues(i)) values.push_back(ParameterValueJson(p, v));
-    actuators.push_back({{"name", axis.name},
-                         {"lo", ParameterValueJson(p, axis.lo)},
-                         {"hi", ParameterValueJson(p, axis.hi)},
-                         {"step", sweep.grid.GridStep(i)},
-                         {"values", values}});
-  }
-  return actuators;
-}
-
-Json BestJson(const Sweep& sweep, const std::vector<SweepBest>& bests) {
-  Json json = Json::object();
-  for (const SweepBest& best : bests) {
-    if (!best.found) {
-      json[best.metric] = nullptr;
-      continue;
-    }
-    Json at = Json::object();
-    for (std::size_t a = 0; a < best.point.size(); ++a) {
-      const Parameter& p = sweep.spec().Get(sweep.grid.actuator(static_cast<int>(a)).name);
-      at[p.name] = ParameterValueJson(p, best.point[a]);
-    }
-    json[best.metric] = {{"value", best.value},
-                         {"direction", DirectionName(best.direction)},
-                         {"row", best.row},
-                         {"parameters", at}};
-  }
-  return json;
-}
-
-Json SummaryJson(const Sweep& sweep, const SweepSummary& summary) {
-  Json metric_info = Json::array();
-  for (const auto& m : sweep.metrics) {
-    metric_info.push_back(
-        {{"name", m.name}, {"unit", m.info.unit}, {"direction", DirectionName(m.info.direction)}});
-  }
-  const StereoPair& pair = sweep.pair();
-  return {
-      {"scene", pair.name},
-      {"image_size", {pair.size().width, pair.size().height}},
-      {"roi", RoiJson(sweep.setup.scene.roi)},
-      {"horopter", HoropterJson(sweep.setup.scene)},
-      {"matcher", sweep.setup.configured.name},
-      {"fixed_parameters", ParametersJson(sweep.spec(), sweep.fixed)},
-      {"actuators", ActuatorsJson(sweep)},
-      {"metrics", metric_info},
-      {"points", sweep.points},
-      {"failed_points", summary.failed},
-      {"threads", sweep.threads},
-      {"seconds", summary.seconds},
-      {"best", BestJson(sweep, summary.best)},
-  };
-}
-
-// ---- sweep.png ------------------------------------------------------------------------------
-
-// Draws sweep.png from sweep.csv; the reason when it could not, empty when it did.
-std::string Plot(const Sweep& sweep) {
-  SweepPlotRequest plot;
-  plot.csv = sweep.out_dir / "sweep.csv";
-  plot.png = sweep.out_dir / "sweep.png";
-  plot.actuator_count = sweep.grid.dimension();
-  for (const auto& m : sweep.metrics) {
-    plot.metrics.push_back({m.name, m.info.unit, m.info.direction});
-  }
-  plot.title = sweep.pair().name + ", " + sweep.setup.configured.name;
-  return PlotSweep(plot);
-}
-
-void WriteFiles(const Sweep& sweep, const SweepResults& results, bool plot, SweepSummary* summary) {
-  summary->failed = WriteCsv(sweep.out_dir / "sweep.csv", sweep, results);
-  for (std::size_t k = 0; k < sweep.metrics.size(); ++k) {
-    summary->best.push_back(FindBest(sweep, results, k));
-  }
-  WriteTextAtomically(sweep.out_dir / "sweep.json", DumpJson(SummaryJson(sweep, *summary)));
-  summary->written = {"sweep.csv", "sweep.json"};
-  if (!plot) return;
-  const std::string why = Plot(sweep);
-  if (why.empty()) {
-    summary->written.push_back("sweep.png");
-  } else {
-    summary->warnings.push_back("no sweep.png: " + why + "; sweep.csv holds the results");
-  }
-}
-
 }  // namespace
 
 SweepSummary RunAndWriteSweep(const SweepOptions& options, const SweepCallbacks& callbacks) {
@@ -492,7 +315,7 @@ SweepSummary RunAndWriteSweep(const SweepOptions& options, const SweepCallbacks&
   const auto start = std::chrono::steady_clock::now();
   Evaluate(sweep, todo, &journal, &results);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  WriteFiles(sweep, results, !options.no_plot, &summary);
+  WriteSweepFiles(sweep, results, !options.no_plot, &summary);
   return summary;
 }
 
