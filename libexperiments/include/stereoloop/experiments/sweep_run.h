@@ -53,7 +53,7 @@ struct SweepPlan {
   std::string fixed_parameters;  // FormatParameters of the parameters not swept.
   std::vector<Axis> axes;        // In the order the actuators were given.
   long points = 0;               // Grid size: the product of the axes' value counts.
-  int threads = 0;               // Worker threads used (0 in the options resolved).
+  int threads = 0;               // Worker threads (the options' 0 resolved to the cores).
 };
 
 // What the journal held of an earlier run of the same sweep.
