@@ -27,8 +27,11 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/report.cc
   src/ros2_yaml.cc
   src/run_fingerprint.cc
+  src/run_setup.cc
   src/scene_options.cc
+  src/sweep_files.cc
   src/sweep_results.cc
+  src/sweep_run.cc
   src/track_run.cc
   src/tune_run.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")

@@ -32,5 +32,12 @@ void ParseArguments(CLI::App& app, int argc, char** argv);
 
 // Throws UsageError(error) when `valid` is false; the COLMAP-style IsValid gate before any work.
 void RequireValid(bool valid, const std::string& error);
+// The same for an options struct: throws UsageError(message) when options.IsValid(&message) is
+// false.
+template <typename Options>
+void RequireValid(const Options& options) {
+  std::string error;
+  RequireValid(options.IsValid(&error), error);
+}
 
 }  // namespace stereoloop::cli
