@@ -404,20 +404,11 @@ bool CeresSurrogate::Options::IsValid(std::string* error) const {
 }
 
 std::vector<OptionInfo> CeresSurrogate::OptionList() const {
-  Options defaults;
-  OptionBinder binder(kName);
-  Declare(binder, defaults);
-  return binder.List();
+  return DeclaredOptionList<Options>(kName, Declare);
 }
 
 void CeresSurrogate::SetOptions(const std::map<std::string, std::string>& options) {
-  Options o = options_;
-  OptionBinder binder(kName);
-  Declare(binder, o);
-  binder.Set(options);
-  std::string why;
-  if (!o.IsValid(&why)) throw InvalidArgument(why);
-  options_ = o;
+  options_ = DeclaredOptionsSet(kName, Declare, options_, options);
 }
 
 int CeresSurrogate::DesignSize(int n) const {

@@ -73,20 +73,11 @@ void Declare(OptionBinder& b, ExtremumSeeking::Options& o) {
 }  // namespace
 
 std::vector<OptionInfo> ExtremumSeeking::OptionList() const {
-  Options defaults;
-  OptionBinder binder(kName);
-  Declare(binder, defaults);
-  return binder.List();
+  return DeclaredOptionList<Options>(kName, Declare);
 }
 
 void ExtremumSeeking::SetOptions(const std::map<std::string, std::string>& options) {
-  Options o = options_;
-  OptionBinder binder(kName);
-  Declare(binder, o);
-  binder.Set(options);
-  std::string why;
-  if (!o.IsValid(&why)) throw InvalidArgument(why);
-  options_ = o;
+  options_ = DeclaredOptionsSet(kName, Declare, options_, options);
 }
 
 bool ExtremumSeeking::IsValid(const Plant& plant, std::string* error) const {

@@ -407,20 +407,16 @@ std::string NloptController::name() const {
 }
 
 std::vector<OptionInfo> NloptController::OptionList() const {
-  Options defaults;
-  OptionBinder binder(name());
-  Declare(binder, defaults, kAlgorithms[entry_].traits);
-  return binder.List();
+  const unsigned traits = kAlgorithms[entry_].traits;
+  return DeclaredOptionList<Options>(
+      name(), [traits](OptionBinder& b, Options& o) { Declare(b, o, traits); });
 }
 
 void NloptController::SetOptions(const std::map<std::string, std::string>& options) {
-  Options o = options_;
-  OptionBinder binder(name());
-  Declare(binder, o, kAlgorithms[entry_].traits);
-  binder.Set(options);
-  std::string why;
-  if (!o.IsValid(&why)) throw InvalidArgument(name() + " option " + why);
-  options_ = o;
+  const unsigned traits = kAlgorithms[entry_].traits;
+  options_ = DeclaredOptionsSet(
+      name(), [traits](OptionBinder& b, Options& o) { Declare(b, o, traits); }, options_, options,
+      name() + " option ");
 }
 
 bool NloptController::IsValid(const Plant& plant, std::string* error) const {

@@ -127,20 +127,11 @@ bool SweepController::Options::IsValid(std::string* error) const {
 }
 
 std::vector<OptionInfo> SweepController::OptionList() const {
-  Options defaults;
-  OptionBinder binder(kName);
-  Declare(binder, defaults);
-  return binder.List();
+  return DeclaredOptionList<Options>(kName, Declare);
 }
 
 void SweepController::SetOptions(const std::map<std::string, std::string>& options) {
-  Options o = options_;
-  OptionBinder binder(kName);
-  Declare(binder, o);
-  binder.Set(options);
-  std::string why;
-  if (!o.IsValid(&why)) throw InvalidArgument(std::string(kName) + " option " + why);
-  options_ = o;
+  options_ = DeclaredOptionsSet(kName, Declare, options_, options, std::string(kName) + " option ");
 }
 
 int SweepController::AxisStep(int i) const {

@@ -25,6 +25,8 @@
 //   unknown option 'gian' of es (known: preset, dither, ..., max_iterations)
 #pragma once
 
+#include "stereoloop/error.h"
+
 #include <cassert>
 #include <cmath>
 #include <functional>
@@ -377,5 +379,40 @@ class OptionBinder {
   std::string owner_;
   std::vector<std::unique_ptr<OptionEntry>> entries_;
 };
+
+// The two Controller members that follow from one declaration: `declare(binder, options)` binds
+// every option of an Options struct (with IsValid(std::string*)) to its fields.
+//
+//   std::vector<OptionInfo> Mine::OptionList() const {
+//     return DeclaredOptionList<Options>(kName, Declare);
+//   }
+//   void Mine::SetOptions(const std::map<std::string, std::string>& values) {
+//     options_ = DeclaredOptionsSet(kName, Declare, options_, values);
+//   }
+
+// The option list, with the defaults of a default-constructed Options.
+template <typename Options, typename Declare>
+std::vector<OptionInfo> DeclaredOptionList(const std::string& owner, Declare&& declare) {
+  Options defaults;
+  OptionBinder binder(owner);
+  declare(binder, defaults);
+  return binder.List();
+}
+
+// `current` with `values` parsed, range-checked and assigned, then Options::IsValid; throws
+// InvalidArgument (an unknown key, a bad value, or "<message_prefix><why>" for a broken
+// combination) and leaves the caller's options untouched, since it returns a copy.
+template <typename Options, typename Declare>
+Options DeclaredOptionsSet(const std::string& owner, Declare&& declare, const Options& current,
+                           const std::map<std::string, std::string>& values,
+                           const std::string& message_prefix = "") {
+  Options o = current;
+  OptionBinder binder(owner);
+  declare(binder, o);
+  binder.Set(values);
+  std::string why;
+  if (!o.IsValid(&why)) throw InvalidArgument(message_prefix + why);
+  return o;
+}
 
 }  // namespace stereoloop
