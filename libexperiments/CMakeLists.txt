@@ -16,6 +16,7 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/experiment_matrix.cc
   src/experiment_runner.cc
   src/hash.cc
+  src/job_record.cc
   src/json_output.cc
   src/match_output.cc
   src/matcher_options.cc
@@ -24,6 +25,10 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/plot.cc
   src/progress.cc
   src/report.cc
+  src/report_markdown.cc
+  src/report_model.cc
+  src/report_plots.cc
+  src/report_summary.cc
   src/ros2_yaml.cc
   src/run_fingerprint.cc
   src/scene_options.cc

@@ -7,21 +7,21 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <thread>
 
 #include "stereoloop/error.h"
-#include "stereoloop/text.h"
 #include "stereoloop/experiments/experiment_baselines.h"
-#include "stereoloop/loop.h"
 #include "stereoloop/experiments/matcher_options.h"
-#include "stereoloop/metric_selection.h"
 #include "stereoloop/experiments/progress.h"
-#include "stereoloop/error.h"
 #include "stereoloop/io.h"
+#include "stereoloop/loop.h"
+#include "stereoloop/metric_selection.h"
 #include "stereoloop/observation.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/text.h"
 
 namespace fs = std::filesystem;
 
@@ -41,18 +41,19 @@ ConfiguredMatcher Configure(const Json& matcher) {
   return ConfigureMatcher(options);
 }
 
-Json MetricOrNull(const MetricValue& v) {
-  return NonNumberReason(v).empty() ? Json(v.value) : Json(nullptr);
+// A metric's value, NaN when it has none (written as null).
+double ValueOrNaN(const MetricValue& v) {
+  return NonNumberReason(v).empty() ? v.value : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Every applicable registered metric at `params`: {"parameters", "metrics", "undefined",
-// "seconds"}, or {"parameters", "invalid": reason} when the matcher refuses them.
-Json EvaluateAll(const Scene& scene, Matcher& matcher, const ParameterSet& params) {
+// Every applicable registered metric at `params`, or the reason the matcher refuses them.
+EvaluationRecord EvaluateAll(const Scene& scene, Matcher& matcher, const ParameterSet& params) {
   const ParameterSpec& spec = matcher.Spec();
-  Json out = {{"parameters", ParametersJson(spec, params)}};
+  EvaluationRecord out;
+  out.parameters = ParametersJson(spec, params);
   std::string why;
   if (!spec.Validate(params, scene.pair.size(), &why)) {
-    out["invalid"] = why;
+    out.invalid = why;
     return out;
   }
   const auto start = std::chrono::steady_clock::now();
@@ -61,42 +62,37 @@ Json EvaluateAll(const Scene& scene, Matcher& matcher, const ParameterSet& param
   const double match_seconds = Seconds(start);
   const Observation observation(scene.pair, std::move(disparity), scene.horopter,
                                 MatchSource{&matcher, params});
-  Json metrics = Json::object();
-  Json undefined = Json::object();
   for (const auto& entry : MetricRegistry::Instance().Entries()) {
     const auto metric = entry.factory();
     if (!metric->Applicable(observation, nullptr)) continue;
-    AddMetricJson(entry.name, metric->Evaluate(observation), &metrics, &undefined);
+    const MetricValue value = metric->Evaluate(observation);
+    out.metrics.values.emplace_back(entry.name, ValueOrNaN(value));
+    const std::string reason = NonNumberReason(value);
+    if (!reason.empty()) out.undefined.emplace_back(entry.name, reason);
   }
-  out["metrics"] = metrics;
-  out["undefined"] = undefined;
-  out["seconds"] = match_seconds;
+  out.seconds = match_seconds;
   return out;
 }
 
-Json TableJson(const std::vector<std::string>& columns, const Json& rows) {
-  return {{"columns", columns}, {"rows", rows}};
-}
-
 // The measured (not memo-served) evaluations of a plant: actuator values, recorded metrics, cost.
-Json TraceTable(const MatcherPlant& plant) {
-  std::vector<std::string> columns;
-  for (const auto& a : plant.actuators()) columns.push_back(a.name);
-  for (const auto& m : plant.metric_names()) columns.push_back(m);
-  columns.push_back("cost");
-  Json rows = Json::array();
+EvaluationTable TraceTable(const MatcherPlant& plant) {
+  EvaluationTable table;
+  for (const auto& a : plant.actuators()) table.columns.push_back(a.name);
+  for (const auto& m : plant.metric_names()) table.columns.push_back(m);
+  table.columns.push_back("cost");
   for (const Evaluation& e : plant.trace()) {
     if (e.cached) continue;
-    Json row = Json::array();
+    std::vector<double> row;
     for (const auto& a : plant.actuators()) row.push_back(e.actuators.at(a.name));
     for (const auto& m : plant.metric_names()) {
       const auto it = e.metrics.find(m);
-      row.push_back(it == e.metrics.end() ? Json(nullptr) : MetricOrNull(it->second));
+      row.push_back(it == e.metrics.end() ? std::numeric_limits<double>::quiet_NaN()
+                                          : ValueOrNaN(it->second));
     }
-    row.push_back(e.cost.value);
-    rows.push_back(row);
+    row.push_back(e.cost.value);  // A non-finite cost is written as null.
+    table.rows.push_back(std::move(row));
   }
-  return TableJson(columns, rows);
+  return table;
 }
 
 std::vector<Actuator> ParseActuators(const Json& list, const ParameterSpec& spec) {
@@ -105,24 +101,24 @@ std::vector<Actuator> ParseActuators(const Json& list, const ParameterSpec& spec
   return out;
 }
 
-void RunBaseline(const JobSpec& job, const Scene& scene, Json* record) {
+void RunBaseline(const JobSpec& job, const Scene& scene, JobRecord* record) {
   ConfiguredMatcher configured = Configure(job.inputs.at("matcher"));
   const ParameterSpec& spec = configured.matcher->Spec();
   const bool keep_fixed = job.inputs.at("keep_fixed").get<bool>();
   const ParameterSet fixed = FixedValues(spec, configured.parameters);
-  Json baselines = Json::object();
+  std::vector<std::pair<std::string, EvaluationRecord>> baselines;
   const ParameterSet opencv = keep_fixed ? configured.parameters : spec.Defaults();
-  baselines["opencv-default"] = EvaluateAll(scene, *configured.matcher, opencv);
+  baselines.emplace_back("opencv-default", EvaluateAll(scene, *configured.matcher, opencv));
   if (job.inputs.at("ros").get<bool>()) {
     if (auto ros = RosDefaults(*configured.matcher)) {
       if (keep_fixed) {
         for (const auto& [name, value] : fixed) (*ros)[name] = value;
       }
-      baselines["ros-default"] = EvaluateAll(scene, *configured.matcher, *ros);
+      baselines.emplace_back("ros-default", EvaluateAll(scene, *configured.matcher, *ros));
     }
   }
-  (*record)["fixed"] = ParametersJson(spec, fixed);
-  (*record)["baselines"] = baselines;
+  record->fixed = ParametersJson(spec, fixed);
+  record->baselines = std::move(baselines);
 }
 
 // The oracle's grid: m evenly spaced normalised values per axis, snapped, without repeats
@@ -131,7 +127,7 @@ std::vector<std::vector<double>> OracleGrid(const MatcherPlant& plant, int max_p
   return plant.space().Thin(max_points);
 }
 
-void RunOracle(const JobSpec& job, const Scene& scene, Json* record) {
+void RunOracle(const JobSpec& job, const Scene& scene, JobRecord* record) {
   ConfiguredMatcher configured = Configure(job.inputs.at("matcher"));
   const ParameterSpec& spec = configured.matcher->Spec();
   const std::vector<Actuator> actuators =
@@ -158,15 +154,16 @@ void RunOracle(const JobSpec& job, const Scene& scene, Json* record) {
   const Evaluation* best = plant->best();
   if (best == nullptr) throw Error("the oracle grid has no point");
   const ParameterSet params = plant->ToParameters(best->x);
-  (*record)["grid_points"] = points.size();
-  (*record)["best_cost"] = best->cost.value;
-  (*record)["best_actuators"] = ParametersJson(spec, best->actuators);
-  (*record)["best"] = EvaluateAll(scene, *configured.matcher, params);
-  (*record)["grid"] = TraceTable(*plant);
-  (*record)["evaluations"] = plant->evaluations();
+  // In the order of the record's keys: a failure leaves the fields before it.
+  record->grid_points = static_cast<long long>(points.size());
+  record->best_cost = best->cost.value;
+  record->best_actuators = ParametersJson(spec, best->actuators);
+  record->best = EvaluateAll(scene, *configured.matcher, params);
+  record->grid = TraceTable(*plant);
+  record->evaluations = plant->evaluations();
 }
 
-void RunLoop(const JobSpec& job, const Scene& scene, Json* record) {
+void RunLoop(const JobSpec& job, const Scene& scene, JobRecord* record) {
   ConfiguredMatcher configured = Configure(job.inputs.at("matcher"));
   const ParameterSpec& spec = configured.matcher->Spec();
   const Json& objective = job.inputs.at("objective");
@@ -189,31 +186,27 @@ void RunLoop(const JobSpec& job, const Scene& scene, Json* record) {
   MinimizeOptions minimize;
   minimize.seed = loop_spec.seed;
   const Summary summary = loop.controller->Minimize(*loop.plant, minimize);
-  (*record)["termination"] = ToString(summary.termination);
-  (*record)["message"] = summary.message;
-  (*record)["objective_resolved"] = DescribeObjective(loop.objective);
-  if (!loop.objective_note.empty()) (*record)["objective_note"] = loop.objective_note;
-  (*record)["evaluations"] = summary.evaluations;
-  (*record)["calls"] = summary.calls;
-  (*record)["iterations"] = summary.iterations.size();
-  (*record)["trace"] = TraceTable(*loop.plant);
+  // In the order of the record's keys: a failure leaves the fields before it.
+  record->termination = ToString(summary.termination);
+  record->message = summary.message;
+  record->objective_resolved = DescribeObjective(loop.objective);
+  if (!loop.objective_note.empty()) record->objective_note = loop.objective_note;
+  record->evaluations = summary.evaluations;
+  record->calls = summary.calls;
+  record->iterations = static_cast<long long>(summary.iterations.size());
+  record->trace = TraceTable(*loop.plant);
   if (!summary.IsSolutionUsable() || summary.best_x.empty()) {
-    (*record)["best"] = nullptr;
+    record->no_usable_point = true;
     return;
   }
   const ParameterSet best = loop.plant->ToParameters(summary.best_x);
-  (*record)["cost"] = summary.best_cost;
+  record->cost = summary.best_cost;
   Json actuators = Json::object();
   for (const auto& a : loop.actuators) {
     actuators[a.name] = ParameterValueJson(spec.Get(a.name), best.at(a.name));
   }
-  (*record)["best_actuators"] = actuators;
-  (*record)["best"] = EvaluateAll(scene, *configured.matcher, best);
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  record->best_actuators = actuators;
+  record->best = EvaluateAll(scene, *configured.matcher, best);
 }
 
 }  // namespace
@@ -237,9 +230,8 @@ std::map<std::string, Scene> LoadExperimentScenes(const Experiment& e) {
     }
   }
   for (const auto& o : e.objectives) {
-    const Objective objective =
-        Objective::Parse(o.expression.empty() ? kDefaultObjectiveMetric : o.expression,
-                         o.constraints);
+    const Objective objective = Objective::Parse(
+        o.expression.empty() ? kDefaultObjectiveMetric : o.expression, o.constraints);
     for (const auto& name : objective.MetricNames()) {
       if (!MetricRegistry::Instance().Create(name)->Info().needs_ground_truth) continue;
       for (const auto& s : e.scenes) {
@@ -254,37 +246,41 @@ std::map<std::string, Scene> LoadExperimentScenes(const Experiment& e) {
   return scenes;
 }
 
-Json RunJob(const JobSpec& job, const Scene& scene) {
-  Json record = {{"id", job.id}, {"kind", job.kind}, {"inputs", job.inputs}};
+JobRecord RunJob(const JobSpec& job, const Scene& scene) {
+  JobRecord record;
+  record.id = job.id;
+  record.kind = job.kind == "baseline" ? JobKind::kBaseline
+                : job.kind == "oracle" ? JobKind::kOracle
+                                       : JobKind::kLoop;
+  record.inputs = job.inputs;
   const auto start = std::chrono::steady_clock::now();
   try {
-    if (job.kind == "baseline") {
+    record.labels = JobLabels::FromInputs(record.kind, job.inputs);
+    if (record.kind == JobKind::kBaseline) {
       RunBaseline(job, scene, &record);
-    } else if (job.kind == "oracle") {
+    } else if (record.kind == JobKind::kOracle) {
       RunOracle(job, scene, &record);
     } else {
       RunLoop(job, scene, &record);
     }
-    record["status"] = "ok";
+    record.ok = true;
   } catch (const std::exception& error) {
-    record["status"] = "error";
-    record["error"] = error.what();
+    record.ok = false;
+    record.error = error.what();
   }
-  record["wall_seconds"] = Seconds(start);
+  record.wall_seconds = Seconds(start);
   return record;
 }
 
-std::optional<Json> ReadJobRecord(const fs::path& jobs_dir, const JobSpec& job) {
+std::optional<JobRecord> ReadJobRecord(const fs::path& jobs_dir, const JobSpec& job) {
   const fs::path path = jobs_dir / (job.id + ".json");
   if (!fs::is_regular_file(path)) return std::nullopt;
   try {
-    Json record = Json::parse(ReadText(path));
-    if (record.value("status", "") != "ok" || record.at("inputs") != job.inputs) {
-      return std::nullopt;
-    }
+    JobRecord record = ReadJobRecordFile(path);
+    if (!record.ok || record.inputs != job.inputs) return std::nullopt;
     return record;
   } catch (const std::exception&) {
-    return std::nullopt;  // A damaged file is run again.
+    return std::nullopt;  // A damaged or malformed file is run again.
   }
 }
 
@@ -310,10 +306,10 @@ RunJobsStats RunJobs(const std::vector<JobSpec>& jobs, const std::map<std::strin
   const auto work = [&] {
     for (std::size_t i = next++; i < pending.size(); i = next++) {
       const JobSpec& job = *pending[i];
-      const Json record = RunJob(job, scenes.at(job.inputs.at("scene").at("label")));
-      if (record.at("status") != "ok") ++failed;
+      const JobRecord record = RunJob(job, scenes.at(job.inputs.at("scene").at("label")));
+      if (!record.ok) ++failed;
       try {
-        WriteTextAtomically(jobs_dir / (job.id + ".json"), DumpJson(record));
+        WriteTextAtomically(jobs_dir / (job.id + ".json"), DumpJson(record.ToJson()));
       } catch (const std::exception& error) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (write_error.empty()) write_error = error.what();

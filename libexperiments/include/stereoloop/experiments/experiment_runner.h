@@ -11,6 +11,7 @@
 
 #include "stereoloop/experiments/experiment_file.h"
 #include "stereoloop/experiments/experiment_matrix.h"
+#include "stereoloop/experiments/job_record.h"
 #include "stereoloop/experiments/json_output.h"
 #include "stereoloop/experiments/scene_options.h"
 
@@ -21,13 +22,13 @@ namespace stereoloop::experiments {
 // "FILE: scenes[i]: reason" / "FILE: objectives[j]: reason".
 std::map<std::string, Scene> LoadExperimentScenes(const Experiment& experiment);
 
-// Runs one job on its scene. Never throws for a failure of the job itself: the record then has
-// "status": "error" and the message. Single-threaded (the plant gets one worker).
-Json RunJob(const JobSpec& job, const Scene& scene);
+// Runs one job on its scene. Never throws for a failure of the job itself: the record is then
+// not ok and has the message. Single-threaded (the plant gets one worker).
+JobRecord RunJob(const JobSpec& job, const Scene& scene);
 
 // The finished record of `job` in `jobs_dir`, if there is one with the same inputs and status
-// "ok"; nullopt otherwise (missing, unreadable, failed or from other inputs).
-std::optional<Json> ReadJobRecord(const std::filesystem::path& jobs_dir, const JobSpec& job);
+// "ok"; nullopt otherwise (missing, unreadable, malformed, failed or from other inputs).
+std::optional<JobRecord> ReadJobRecord(const std::filesystem::path& jobs_dir, const JobSpec& job);
 
 struct RunJobsOptions {
   int workers = 1;       // Jobs run at the same time, >= 1.

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "stereoloop/experiments/json_output.h"
+#include "stereoloop/experiments/report_summary.h"
 
 namespace stereoloop::experiments {
 
@@ -19,7 +20,8 @@ struct ReportStats {
   int present = 0;                    // With a record (finished or failed).
   int failed = 0;                     // Records with status "error".
   std::vector<std::string> written;   // File names written into the folder.
-  std::vector<std::string> warnings;  // Plots that could not be drawn, and why.
+  std::vector<std::string> warnings;  // Records skipped and plots not drawn, and why.
+  std::vector<SummaryRow> rows;       // The rows of summary.csv, in its order.
 };
 
 // Reads the record of every job of `matrix` (experiment.json) from `jobs_dir` and writes into
