@@ -349,14 +349,9 @@ py::dict CompareDict(const experiments::CompareResult& result, const std::string
              "ran"_a = py::dict("run"_a = result.ran.run, "reused"_a = result.ran.reused,
                                 "failed"_a = result.ran.failed),
              "out"_a = out);
-  // The summary table as summary.csv holds it, one dict per row.
+  // The summary table, one dict per row of summary.csv (numbers as numbers, None for no value).
   py::list rows;
-  const std::filesystem::path csv = std::filesystem::path(out) / "summary.csv";
-  if (std::filesystem::is_regular_file(csv)) {
-    const py::object file = py::module_::import("builtins").attr("open")(csv.string());
-    for (const auto& row : py::module_::import("csv").attr("DictReader")(file)) rows.append(row);
-    file.attr("close")();
-  }
+  for (const auto& row : report.rows) rows.append(FromJson(row.ToJson()));
   d["summary"] = rows;
   return d;
 }

@@ -118,8 +118,18 @@ def test_compare_writes_what_the_cli_writes(tmp_path):
     assert sorted(cli_files) == sorted(py_files)
     for name in cli_files:
         assert py_files[name] == cli_files[name], name
-    assert summary["summary"] == [dict(r) for r in csv.DictReader(
-        (tmp_path / "py" / "summary.csv").read_text().splitlines())]
+    table = list(csv.DictReader((tmp_path / "py" / "summary.csv").read_text().splitlines()))
+    assert len(summary["summary"]) == len(table) > 0
+    for row, line in zip(summary["summary"], table):
+        assert set(line) <= set(row)  # Plus the counts behind the rates and the scenes.
+        for key, text in line.items():
+            value = row[key]
+            if value is None:
+                assert text == "", key
+            elif isinstance(value, str):
+                assert value == text, key
+            else:
+                assert value == pytest.approx(float(text), rel=1e-5), key
     # A rerun resumes: every record is kept.
     again = stereoloop.compare(str(experiment), str(tmp_path / "py"), plots=False)
     assert again["ran"]["run"] == 0 and again["ran"]["reused"] == summary["jobs"]
