@@ -1,5 +1,8 @@
 #include "controllers/ceres_surrogate.h"
 
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,9 +11,6 @@
 #include <limits>
 #include <numeric>
 #include <utility>
-
-#include <ceres/ceres.h>
-#include <Eigen/Dense>
 
 #include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
@@ -21,19 +21,23 @@ namespace stereoloop::controllers {
 
 const char* ToString(SurrogateLoss loss) {
   switch (loss) {
-    case SurrogateLoss::kNone: return "none";
-    case SurrogateLoss::kHuber: return "huber";
-    case SurrogateLoss::kSoftL1: return "soft_l1";
-    case SurrogateLoss::kCauchy: return "cauchy";
+    case SurrogateLoss::kNone:
+      return "none";
+    case SurrogateLoss::kHuber:
+      return "huber";
+    case SurrogateLoss::kSoftL1:
+      return "soft_l1";
+    case SurrogateLoss::kCauchy:
+      return "cauchy";
   }
   return "unknown";
 }
 
 namespace {
 
-constexpr double kMaxRadius = 0.5;      // Half the box: the trust region never needs more.
-constexpr double kShrinkBelow = 0.25;   // Ratio below which a step failed.
-constexpr double kExpandAbove = 0.75;   // Ratio above which a boundary step expands the region.
+constexpr double kMaxRadius = 0.5;        // Half the box: the trust region never needs more.
+constexpr double kShrinkBelow = 0.25;     // Ratio below which a step failed.
+constexpr double kExpandAbove = 0.75;     // Ratio above which a boundary step expands the region.
 constexpr double kSpreadPerMad = 1.4826;  // Median absolute residual -> Gaussian sigma.
 constexpr int kRobustPasses = 4;  // Robust re-fits, each with the scale of the last residuals.
 
@@ -83,10 +87,14 @@ using Kind = QuadraticModel::Kind;
 
 int CoefficientCount(Kind kind, int n) {
   switch (kind) {
-    case Kind::kConstant: return 1;
-    case Kind::kLinear: return 1 + n;
-    case Kind::kDiagonal: return 1 + 2 * n;
-    case Kind::kFull: return 1 + 2 * n + n * (n - 1) / 2;
+    case Kind::kConstant:
+      return 1;
+    case Kind::kLinear:
+      return 1 + n;
+    case Kind::kDiagonal:
+      return 1 + 2 * n;
+    case Kind::kFull:
+      return 1 + 2 * n + n * (n - 1) / 2;
   }
   return 1;
 }
@@ -147,10 +155,14 @@ struct QuadraticResidual {
 
 ceres::LossFunction* MakeLoss(SurrogateLoss loss, double scale) {
   switch (loss) {
-    case SurrogateLoss::kNone: return nullptr;
-    case SurrogateLoss::kHuber: return new ceres::HuberLoss(scale);
-    case SurrogateLoss::kSoftL1: return new ceres::SoftLOneLoss(scale);
-    case SurrogateLoss::kCauchy: return new ceres::CauchyLoss(scale);
+    case SurrogateLoss::kNone:
+      return nullptr;
+    case SurrogateLoss::kHuber:
+      return new ceres::HuberLoss(scale);
+    case SurrogateLoss::kSoftL1:
+      return new ceres::SoftLOneLoss(scale);
+    case SurrogateLoss::kCauchy:
+      return new ceres::CauchyLoss(scale);
   }
   return nullptr;
 }
@@ -471,8 +483,8 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
   // The radius at which every axis is at its floor: one lattice step, or min_radius.
   double floor_radius = kMaxRadius;
   for (int i = 0; i < n; ++i) {
-    floor_radius = std::min(floor_radius, step[i] > 0.0 ? std::max(step[i], options_.min_radius)
-                                                        : options_.min_radius);
+    floor_radius = std::min(
+        floor_radius, step[i] > 0.0 ? std::max(step[i], options_.min_radius) : options_.min_radius);
   }
   // Per-axis half-width: a whole number of lattice steps, at least one.
   auto axis_radius = [&](double r, int i) {
@@ -641,8 +653,8 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
       if (rho >= kExpandAbove && step_length >= 0.99) {
         radius = std::min(kMaxRadius, 2.0 * radius);
       } else if (rho < kShrinkBelow) {
-        radius = std::max(floor_radius,
-                          std::min(options_.shrink_factor, 2.0 * model_step) * radius);
+        radius =
+            std::max(floor_radius, std::min(options_.shrink_factor, 2.0 * model_step) * radius);
       }
       const bool improved = center_cost < f_c - 1e-12 * (1.0 + std::abs(f_c));
 
@@ -665,7 +677,8 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
       if (!improved && ran_at <= floor_radius) {
         return finish(TerminationType::kConvergence,
                       "no progress with the trust region at its floor (one lattice step, or "
-                      "min_radius = " + Num(options_.min_radius) + " on continuous axes)");
+                      "min_radius = " +
+                          Num(options_.min_radius) + " on continuous axes)");
       }
     }
   } catch (const BudgetExhausted&) {

@@ -1,12 +1,12 @@
 #include "controllers/ceres_surrogate.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "stereoloop/error.h"
 #include "stereoloop/matcher.h"
@@ -19,15 +19,15 @@
 namespace stereoloop::controllers {
 namespace {
 
-using ::testing::HasSubstr;
 using surrogate::FitOptions;
 using surrogate::FitSample;
 using surrogate::QuadraticModel;
+using ::testing::HasSubstr;
 
 // m(u) = 1.5 - 0.4 u0 + 0.7 u1 + 1/2 (2 u0^2 + 1.2 u0 u1 + 1.2 u1 u0 + 3 u1^2)
 double Truth(const std::vector<double>& u) {
-  return 1.5 - 0.4 * u[0] + 0.7 * u[1] + 0.5 * (2.0 * u[0] * u[0] + 2.4 * u[0] * u[1] +
-                                                3.0 * u[1] * u[1]);
+  return 1.5 - 0.4 * u[0] + 0.7 * u[1] +
+         0.5 * (2.0 * u[0] * u[0] + 2.4 * u[0] * u[1] + 3.0 * u[1] * u[1]);
 }
 
 std::vector<FitSample> Samples(int count) {
@@ -113,11 +113,10 @@ TEST(SurrogateBoxTest, FindsTheGlobalMinimumOfTheModelInTheBox) {
   EXPECT_NEAR(u[0], 0.2, 1e-12);
   EXPECT_NEAR(u[1], -0.075, 1e-12);
   // Convex, minimum outside; a saddle; a concave bowl; a linear model.
-  for (const QuadraticModel& m :
-       {Model(0.0, {-5.0, 1.0}, {{2.0, 0.5}, {0.5, 1.0}}),
-        Model(0.0, {0.1, -0.2}, {{2.0, 0.0}, {0.0, -3.0}}),
-        Model(1.0, {0.3, 0.1}, {{-1.0, 0.2}, {0.2, -2.0}}),
-        Model(0.0, {1.0, -2.0}, {{0.0, 0.0}, {0.0, 0.0}})}) {
+  for (const QuadraticModel& m : {Model(0.0, {-5.0, 1.0}, {{2.0, 0.5}, {0.5, 1.0}}),
+                                  Model(0.0, {0.1, -0.2}, {{2.0, 0.0}, {0.0, -3.0}}),
+                                  Model(1.0, {0.3, 0.1}, {{-1.0, 0.2}, {0.2, -2.0}}),
+                                  Model(0.0, {1.0, -2.0}, {{0.0, 0.0}, {0.0, 0.0}})}) {
     const std::vector<double> x = surrogate::MinimizeInBox(m, lo, hi);
     EXPECT_GE(x[0], lo[0]);
     EXPECT_LE(x[0], hi[0]);
@@ -133,12 +132,13 @@ TEST(SurrogateBoxTest, FindsTheGlobalMinimumOfTheModelInTheBox) {
 
 // (a - 1.3)^2 + 2 (b + 0.7)^2 + 0.5 (a - 1.3)(b + 0.7) over [-5, 5]^2, minimum 0 at (1.3, -0.7).
 FunctionPlant ContinuousBowl(int budget) {
-  return FunctionPlant({{"a", -5, 5, 0.0, -3.0}, {"b", -5, 5, 0.0, 3.5}},
-                       [](const std::vector<double>& v) {
-                         const double a = v[0] - 1.3, b = v[1] + 0.7;
-                         return a * a + 2.0 * b * b + 0.5 * a * b;
-                       },
-                       PlantBudget{budget, 0.0, 0});
+  return FunctionPlant(
+      {{"a", -5, 5, 0.0, -3.0}, {"b", -5, 5, 0.0, 3.5}},
+      [](const std::vector<double>& v) {
+        const double a = v[0] - 1.3, b = v[1] + 0.7;
+        return a * a + 2.0 * b * b + 0.5 * a * b;
+      },
+      PlantBudget{budget, 0.0, 0});
 }
 
 double Distance(const FunctionPlant& plant, const std::vector<double>& x,
@@ -165,8 +165,8 @@ TEST(CeresSurrogateTest, FindsAQuadraticsMinimumInFewEvaluations) {
 
 // A pseudo-random fraction in [0, 1) fixed by the point (SplitMix64 of its micro-units).
 double PointHash(const std::vector<double>& v) {
-  std::uint64_t z = static_cast<std::uint64_t>(std::llround(v[0] * 1e6) * 7919 +
-                                               std::llround(v[1] * 1e6));
+  std::uint64_t z =
+      static_cast<std::uint64_t>(std::llround(v[0] * 1e6) * 7919 + std::llround(v[1] * 1e6));
   z += 0x9e3779b97f4a7c15ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
@@ -209,13 +209,14 @@ TEST(CeresSurrogateTest, SolvesIntegerLattices) {
   EXPECT_EQ(s.best_parameters.at("b"), -2.0);
   EXPECT_LE(s.evaluations, 60);
 
-  FunctionPlant one({{"numDisparities", 16, 256, 16.0, 256.0}},
-                    [](const std::vector<double>& v) { return std::abs(v[0] - 100.0); },
-                    PlantBudget{200, 0.0, 0});
+  FunctionPlant one(
+      {{"numDisparities", 16, 256, 16.0, 256.0}},
+      [](const std::vector<double>& v) { return std::abs(v[0] - 100.0); },
+      PlantBudget{200, 0.0, 0});
   const Summary t = controller.Minimize(one, MinimizeOptions{});
   EXPECT_EQ(t.termination, TerminationType::kConvergence) << t.BriefReport();
   EXPECT_EQ(t.best_parameters.at("numDisparities"), 96.0);  // |96 - 100| < |112 - 100|
-  EXPECT_LE(t.evaluations, 16);  // Fewer than the 16 lattice points.
+  EXPECT_LE(t.evaluations, 16);                             // Fewer than the 16 lattice points.
 }
 
 TEST(CeresSurrogateTest, ReachesTheExhaustiveOptimumOfAMatcherPlant) {
@@ -245,7 +246,7 @@ TEST(CeresSurrogateTest, ReachesTheExhaustiveOptimumOfAMatcherPlant) {
   const Summary s = CeresSurrogate().Minimize(*plant, MinimizeOptions{});
   ASSERT_TRUE(s.IsSolutionUsable()) << s.BriefReport();
   EXPECT_LE(s.best_cost, optimum + 0.01) << s.FullReport();  // Within 1 % bad-2 pixels.
-  EXPECT_LE(s.evaluations, 60);                             // About a tenth of the table.
+  EXPECT_LE(s.evaluations, 60);                              // About a tenth of the table.
   // Every matcher parameter is reported, fixed ones included.
   EXPECT_EQ(s.best_parameters.size(), plant->matcher().Spec().parameters().size());
   EXPECT_EQ(s.best_parameters.at("numDisparities"), 32.0);
@@ -276,14 +277,14 @@ TEST(CeresSurrogateTest, BudgetEndsTheSearchWithTheBestKept) {
 TEST(CeresSurrogateTest, IsDeterministicForASeed) {
   // A noisy lattice cost, so the design's randomness matters.
   auto make = [] {
-    return FunctionPlant({{"a", 0, 60, 1.0, 5.0}, {"b", 0, 60, 1.0, 50.0}},
-                         [](const std::vector<double>& v) {
-                           const double noise =
-                               std::sin(12.9898 * v[0] + 78.233 * v[1]) * 43758.5453;
-                           return std::pow((v[0] - 20) / 10, 2) + std::pow((v[1] - 35) / 10, 2) +
-                                  0.05 * (noise - std::floor(noise));
-                         },
-                         PlantBudget{150, 0.0, 0});
+    return FunctionPlant(
+        {{"a", 0, 60, 1.0, 5.0}, {"b", 0, 60, 1.0, 50.0}},
+        [](const std::vector<double>& v) {
+          const double noise = std::sin(12.9898 * v[0] + 78.233 * v[1]) * 43758.5453;
+          return std::pow((v[0] - 20) / 10, 2) + std::pow((v[1] - 35) / 10, 2) +
+                 0.05 * (noise - std::floor(noise));
+        },
+        PlantBudget{150, 0.0, 0});
   };
   CeresSurrogate controller;
   FunctionPlant p1 = make(), p2 = make();

@@ -14,17 +14,12 @@
 
 namespace stereoloop::controllers {
 
-class ExtremumSeeking : public Controller {
+class ExtremumSeeking : public ControllerWithOptions<EsOptions> {
  public:
-  using Options = EsOptions;
-
   // The options of `preset=paper`: the paper's SISO loop (uniquenessRatio 0..100, p8 entropy of
   // the horopter segmentation), tuned on the I/O curve of the synthetic scene
   // (docs/controllers.md).
   static Options PaperPreset();
-
-  const Options& options() const { return options_; }
-  void set_options(const Options& options) { options_ = options; }
 
   std::vector<OptionInfo> OptionList() const override;
   // Keys are the Options fields plus `preset` (paper | default), which is applied first so that
@@ -47,7 +42,6 @@ class ExtremumSeeking : public Controller {
   const EsCore& core() const { return core_; }
 
  private:
-  Options options_;
   EsCore core_;
 };
 

@@ -387,9 +387,9 @@ void Declare(OptionBinder& b, NloptController::Options& o, unsigned traits) {
 
 }  // namespace
 
-bool NloptController::Options::IsValid(std::string* error) const {
+bool NloptOptions::IsValid(std::string* error) const {
   // Every option is checked, whichever algorithm takes it.
-  Options copy = *this;
+  NloptOptions copy = *this;
   OptionBinder binder;
   Declare(binder, copy, kLocalSearch | kPopulation | kNeedsLocal);
   return binder.Validate(error);

@@ -119,8 +119,8 @@ void Declare(OptionBinder& b, SweepController::Options& o) {
 
 }  // namespace
 
-bool SweepController::Options::IsValid(std::string* error) const {
-  Options copy = *this;
+bool SweepOptions::IsValid(std::string* error) const {
+  SweepOptions copy = *this;
   OptionBinder binder;
   Declare(binder, copy);
   return binder.Validate(error);

@@ -58,6 +58,20 @@ class Controller {
   virtual std::vector<double> Step(double cost);
 };
 
+// A controller whose configuration is one Options struct (with IsValid(std::string*)): the
+// stored options and their accessors, so that each controller writes only what is its own.
+template <typename OptionsT>
+class ControllerWithOptions : public Controller {
+ public:
+  using Options = OptionsT;
+
+  const Options& options() const { return options_; }
+  void set_options(const Options& options) { options_ = options; }
+
+ protected:
+  Options options_;
+};
+
 // Parses ["k=v", ...] into a map; malformed entries and repeated keys throw InvalidArgument.
 std::map<std::string, std::string> ParseOptionList(const std::vector<std::string>& items);
 

@@ -25,8 +25,6 @@
 //   unknown option 'gian' of es (known: preset, dither, ..., max_iterations)
 #pragma once
 
-#include "stereoloop/error.h"
-
 #include <cassert>
 #include <cmath>
 #include <functional>
@@ -39,6 +37,7 @@
 #include <vector>
 
 #include "stereoloop/controller.h"
+#include "stereoloop/error.h"
 
 namespace stereoloop {
 
