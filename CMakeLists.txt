@@ -84,6 +84,9 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 include(GNUInstallDirs)
 set(STEREOLOOP_INSTALL_PLOTDIR "${CMAKE_INSTALL_DATADIR}/stereoloop/plots")
 
+# Explicit source lists (stereoloop_listed_sources), checked at the end of this file.
+include(StereoloopSources)
+
 add_subdirectory(libcore)
 add_subdirectory(plugins)
 add_subdirectory(libexperiments)
@@ -104,3 +107,10 @@ if(STEREOLOOP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# Every .cc file of these folders must be in a source list.
+set(_sl_checked_folders libcore/src plugins libexperiments/src apps/stereoloop fuzz)
+if(STEREOLOOP_BUILD_TESTS)
+  list(APPEND _sl_checked_folders tests)
+endif()
+stereoloop_check_source_lists(${_sl_checked_folders})

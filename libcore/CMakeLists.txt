@@ -1,6 +1,36 @@
 # libcore: the stereoloop core library (types, registry, loop parts). It knows no concrete plugin.
-file(GLOB STEREOLOOP_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
-list(FILTER STEREOLOOP_CORE_SOURCES EXCLUDE REGEX "_test\\.cc$")
+stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
+  src/actuator_space.cc
+  src/adaptive_matcher.cc
+  src/atomic_write.cc
+  src/camera.cc
+  src/config.cc
+  src/controller.cc
+  src/controller_options.cc
+  src/disparity.cc
+  src/disparity_io.cc
+  src/evaluation.cc
+  src/horopter.cc
+  src/image_io.cc
+  src/loop.cc
+  src/matcher_plant.cc
+  src/metric.cc
+  src/metric_selection.cc
+  src/objective.cc
+  src/observation.cc
+  src/parameter.cc
+  src/pfm.cc
+  src/plant.cc
+  src/plugin_module.cc
+  src/preset.cc
+  src/registry.cc
+  src/scene.cc
+  src/sequence.cc
+  src/stereo_pair.cc
+  src/summary.cc
+  src/summary_builder.cc
+  src/text.cc
+  src/text_io.cc)
 
 # Shared, so the application, the built-in plugins and dlopen'ed plugin modules share one set of
 # registries.

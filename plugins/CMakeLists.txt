@@ -4,13 +4,43 @@ find_package(NLopt REQUIRED)
 # Ceres (Debian libceres-dev 2.1) fits the ceres-surrogate controller's response surfaces.
 find_package(Ceres REQUIRED)
 
-file(GLOB STEREOLOOP_PLUGIN_SOURCES CONFIGURE_DEPENDS
-     "${CMAKE_CURRENT_SOURCE_DIR}/matchers/*.cc"
-     "${CMAKE_CURRENT_SOURCE_DIR}/metrics/*.cc"
-     "${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.cc"
-     "${CMAKE_CURRENT_SOURCE_DIR}/controllers/*.cc")
-list(APPEND STEREOLOOP_PLUGIN_SOURCES "${CMAKE_CURRENT_SOURCE_DIR}/builtins_marker.cc")
-list(FILTER STEREOLOOP_PLUGIN_SOURCES EXCLUDE REGEX "_test\\.cc$")
+stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
+  builtins_marker.cc
+  controllers/ceres_surrogate.cc
+  controllers/es_core.cc
+  controllers/extremum_seeking.cc
+  controllers/nlopt_controller.cc
+  controllers/sweep_controller.cc
+  matchers/fast_bm.cc
+  matchers/fast_bm_cache.cc
+  matchers/fast_bm_decide.cc
+  matchers/fast_bm_params.cc
+  matchers/fast_bm_prefilter.cc
+  matchers/fast_bm_search.cc
+  matchers/opencv_bm.cc
+  matchers/opencv_common.cc
+  matchers/opencv_export.cc
+  matchers/opencv_sgbm.cc
+  metrics/density.cc
+  metrics/gt_error.cc
+  metrics/gt_metrics.cc
+  metrics/lr_consistency.cc
+  metrics/outlier_fraction.cc
+  metrics/p8.cc
+  metrics/p8_metrics.cc
+  metrics/photometric_census.cc
+  metrics/photometric_error.cc
+  metrics/uniqueness_margin.cc
+  metrics/voxel_count.cc
+  scenes/calibration.cc
+  scenes/files.cc
+  scenes/kitti.cc
+  scenes/middeval3.cc
+  scenes/middlebury_2006.cc
+  scenes/middlebury_v2.cc
+  scenes/scene_loading.cc
+  scenes/synthetic_render.cc
+  scenes/synthetic_scene.cc)
 
 add_library(stereoloop_builtins STATIC ${STEREOLOOP_PLUGIN_SOURCES})
 target_include_directories(stereoloop_builtins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
