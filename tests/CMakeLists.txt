@@ -18,6 +18,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/libcore/src/controller_options_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/disparity_io_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/image_io_test.cc
+  ${PROJECT_SOURCE_DIR}/libcore/src/loop_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/objective_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/observation_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/parameter_test.cc
@@ -47,7 +48,9 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/plugins/scenes/scene_layouts_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/scenes/synthetic_scene_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/evaluation_journal_test.cc
+  ${PROJECT_SOURCE_DIR}/libexperiments/src/job_record_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/plot_test.cc
+  ${PROJECT_SOURCE_DIR}/libexperiments/src/sweep_run_test.cc
   bad_input_matrix_test.cc
   cli_test.cc
   compare_cli_test.cc
