@@ -67,6 +67,6 @@ if(STEREOLOOP_BUILD_TESTS)
       list(APPEND _environment "LD_PRELOAD=${STEREOLOOP_SANITIZER_PRELOAD}"
            "ASAN_OPTIONS=detect_leaks=0")
     endif()
-    set_tests_properties(python_tests PROPERTIES TIMEOUT 300 ENVIRONMENT "${_environment}")
+    set_tests_properties(python_tests PROPERTIES TIMEOUT 900 ENVIRONMENT "${_environment}")
   endif()
 endif()

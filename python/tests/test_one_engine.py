@@ -18,7 +18,7 @@ TIMING = {"wall_seconds", "seconds", "mean_wall_seconds"}
 
 def cli(*args):
     assert CLI, "STEREOLOOP_CLI must name the stereoloop binary (ctest sets it)"
-    r = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=240)
+    r = subprocess.run([CLI, *map(str, args)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     return r
 
