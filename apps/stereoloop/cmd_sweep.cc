@@ -7,6 +7,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "run_flags.h"
+#include "stereoloop/experiments/csv.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/sweep_run.h"
 #include "stereoloop/metric_selection.h"
@@ -56,9 +57,7 @@ void PrintBest(const SweepBest& best) {
     std::cout << "  " << best.metric << ": no point has a value\n";
     return;
   }
-  char value[64];
-  std::snprintf(value, sizeof value, "%.6g", best.value);
-  std::cout << "  " << best.metric << " = " << value << " " << best.unit << " ("
+  std::cout << "  " << best.metric << " = " << FormatShort(best.value) << " " << best.unit << " ("
             << DirectionName(best.direction) << ") at " << best.parameters << "\n";
 }
 

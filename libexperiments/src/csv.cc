@@ -29,4 +29,10 @@ std::string FormatNumber(double value) {
   return buf;
 }
 
+std::string FormatShort(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", value);
+  return buf;
+}
+
 }  // namespace stereoloop::experiments

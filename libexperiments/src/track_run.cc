@@ -26,12 +26,6 @@ struct FrameResult {
   Evaluation fixed;   // At the start point.
 };
 
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 // Mean over the frames where the metric has a finite value; null when none has.
 Json MeanMetrics(const std::vector<std::string>& names, const std::vector<FrameResult>& frames,
                  bool fixed) {
@@ -259,14 +253,14 @@ void PrintOutcome(const TrackPlan& plan, const std::vector<FrameResult>& results
                   const TrackOutcome& outcome, const fs::path& out_dir, std::ostream& log) {
   const ParameterSpec& spec = plan.configured.matcher->Spec();
   const std::string gt_metric = GtMetric(plan.loop);
-  log << "mean cost:  " << Number(MeanCost(results, false)) << " closed loop, "
-      << Number(MeanCost(results, true)) << " open loop (start parameters fixed)\n";
+  log << "mean cost:  " << FormatShort(MeanCost(results, false)) << " closed loop, "
+      << FormatShort(MeanCost(results, true)) << " open loop (start parameters fixed)\n";
   if (!gt_metric.empty()) {
     const Json closed = outcome.result["mean_metrics"][gt_metric];
     const Json open = outcome.result["fixed_mean_metrics"][gt_metric];
     log << "mean " << gt_metric << ": "
-        << (closed.is_null() ? "undefined" : Number(closed.get<double>())) << " closed, "
-        << (open.is_null() ? "undefined" : Number(open.get<double>())) << " open\n";
+        << (closed.is_null() ? "undefined" : FormatShort(closed.get<double>())) << " closed, "
+        << (open.is_null() ? "undefined" : FormatShort(open.get<double>())) << " open\n";
   }
   const Evaluation& last = results.back().closed;
   std::string final_text;

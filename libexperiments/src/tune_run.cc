@@ -26,12 +26,6 @@ namespace {
 // The journal of measurements: tune.journal.jsonl in the output folder.
 constexpr const char* kJournalFile = "tune.journal.jsonl";
 
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
-
 // Everything the run is made of once its names, scene and matcher are resolved.
 struct TunePlan {
   Preset preset;
@@ -94,8 +88,9 @@ void PrintPlan(const TunePlan& plan, std::uint64_t seed, std::ostream& log) {
       << "controller: " << loop.controller_name;
   for (const auto& [k, v] : loop.controller_options) log << " " << k << "=" << v;
   log << "\nbudget:     " << plan.budget.max_evaluations << " evaluations"
-      << (plan.budget.time_limit_seconds > 0 ? ", " + Number(plan.budget.time_limit_seconds) + " s"
-                                             : std::string())
+      << (plan.budget.time_limit_seconds > 0
+              ? ", " + FormatShort(plan.budget.time_limit_seconds) + " s"
+              : std::string())
       << ", seed " << seed << "\n"
       << std::flush;
 }
@@ -133,7 +128,7 @@ std::unique_ptr<PlantJournal> OpenJournal(const TuneOptions& options, const Tune
            << journal_path.string() << ") are replayed, not measured again\n";
     }
     if (plan.budget.time_limit_seconds > 0) {
-      std::cerr << "note: --time-limit " << Number(plan.budget.time_limit_seconds)
+      std::cerr << "note: --time-limit " << FormatShort(plan.budget.time_limit_seconds)
                 << " s: replayed measurements take no time, so the resumed run may evaluate "
                    "more points than the killed one would have; it is not an exact replay\n";
     }
@@ -175,7 +170,7 @@ Summary Minimize(TunePlan& plan, const TuneOptions& options, PlantJournal* journ
   // run is complete and its files are written, but its "best" is no better than any other point.
   if (summary.best_cost >= Objective::kDegenerateCost) {
     std::cerr << "warning: every point the controller evaluated is degenerate (cost "
-              << Number(Objective::kDegenerateCost)
+              << FormatShort(Objective::kDegenerateCost)
               << "): no point gave the objective a value (no valid disparity, none in the "
                  "horopter, or an undefined metric); the images may give the matcher nothing to "
                  "match (textureless, black or saturated?) or the horopter may miss the scene; "
@@ -287,7 +282,7 @@ void WriteExports(const TuneOptions& options, const TunePlan& plan, const Parame
         out_dir / "best_ros2.yaml", "disparity_node", ros,
         {"ROS 2 stereo_image_proc disparity_node parameters (" + configured.name + ")",
          "best of 'stereoloop tune' on " + pair.name + ": " +
-             DescribeObjective(plan.loop.objective) + ", cost " + Number(best_cost)});
+             DescribeObjective(plan.loop.objective) + ", cost " + FormatShort(best_cost)});
     written->push_back("best_ros2.yaml");
   } else {
     std::cerr << "note: no best_ros2.yaml: " << configured.name
@@ -385,7 +380,7 @@ void PrintOutcome(const TunePlan& plan, const TuneOutcome& outcome, const fs::pa
   for (const auto& name : plant.metric_names()) {
     const auto it = best_metrics.find(name);
     const bool have = it != best_metrics.end() && NonNumberReason(it->second).empty();
-    log << " " << name << "=" << (have ? Number(it->second.value) : "undefined");
+    log << " " << name << "=" << (have ? FormatShort(it->second.value) : "undefined");
   }
   log << "\n";
   if (!plan.loop.objective_note.empty()) {

@@ -11,5 +11,7 @@ std::string CsvField(const std::string& text);
 std::string CsvRow(const std::vector<std::string>& fields);
 // Shortest round-trippable-enough text of a number: "%.12g" (integers without a decimal point).
 std::string FormatNumber(double value);
+// A number for a report line a person reads: "%.6g".
+std::string FormatShort(double value);
 
 }  // namespace stereoloop::experiments
