@@ -18,7 +18,7 @@ option(STEREOLOOP_BUILD_BENCHMARKS "Build the Google Benchmark suite (target ben
 set(STEREOLOOP_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the stereo evaluation data (Middlebury, KITTI)")
 
-find_package(OpenCVModules 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCVModules 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d ml)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)

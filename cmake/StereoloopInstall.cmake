@@ -40,6 +40,9 @@ install(TARGETS stereoloop_builtins_module
 install(TARGETS stereoloop_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/plots/" DESTINATION ${STEREOLOOP_INSTALL_PLOTDIR}
   COMPONENT runtime FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+# The learned confidence models, found relative to libstereoloop.so (ConfidenceModelFolder()).
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/models/" DESTINATION ${CMAKE_INSTALL_DATADIR}/stereoloop/models
+  COMPONENT runtime FILES_MATCHING PATTERN "*.yml")
 
 # The exported targets are called stereoloop::core and stereoloop::experiments, as in the build
 # tree.

@@ -4,6 +4,8 @@ stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
   src/adaptive_matcher.cc
   src/atomic_write.cc
   src/camera.cc
+  src/confidence_features.cc
+  src/confidence_model.cc
   src/config.cc
   src/controller.cc
   src/controller_options.cc
@@ -50,3 +52,8 @@ target_link_libraries(stereoloop_core
   PUBLIC OpenCV::core
   PRIVATE OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d Eigen3::Eigen TBB::tbb
           nlohmann_json::nlohmann_json yaml-cpp ${CMAKE_DL_LIBS})
+
+# The learned confidence models (models/*.yml): found in the source tree when it exists (a build
+# tree), else in the installation's share/stereoloop/models (ConfidenceModelFolder()).
+set_property(SOURCE src/confidence_model.cc APPEND PROPERTY COMPILE_DEFINITIONS
+  "STEREOLOOP_SOURCE_MODELS_DIR=\"${PROJECT_SOURCE_DIR}/models\"")

@@ -10,6 +10,7 @@
 # registries (the CLI links the built-ins, the Python module loads them as a module).
 set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/compare_run.cc
+  src/confidence_train.cc
   src/csv.cc
   src/evaluation_journal.cc
   src/experiment_baselines.cc
@@ -56,7 +57,10 @@ target_include_directories(stereoloop_experiments
 # Public headers expose nlohmann::ordered_json (job records, result files) and libcore's types.
 target_link_libraries(stereoloop_experiments
   PUBLIC stereoloop::core nlohmann_json::nlohmann_json
-  PRIVATE OpenCV::imgproc OpenCV::imgcodecs yaml-cpp TBB::tbb)
+  PRIVATE OpenCV::imgproc OpenCV::imgcodecs OpenCV::ml yaml-cpp TBB::tbb)
+# confidence_train.cc records the version in the models it writes.
+set_source_files_properties(src/confidence_train.cc PROPERTIES COMPILE_DEFINITIONS
+  "STEREOLOOP_VERSION=\"${PROJECT_VERSION}\"")
 
 # The plot runner (plot.h) runs the scripts of plots/: the source tree's from a build tree,
 # <libdir>/<relative path> from an installed libstereoloop.so (PlotsFolder() in plot.h).

@@ -21,6 +21,7 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   matchers/opencv_common.cc
   matchers/opencv_export.cc
   matchers/opencv_sgbm.cc
+  metrics/confidence.cc
   metrics/density.cc
   metrics/gt_error.cc
   metrics/gt_metrics.cc

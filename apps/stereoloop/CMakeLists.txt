@@ -8,6 +8,7 @@ add_library(stereoloop_cli_lib STATIC
   cmd_match.cc
   cmd_plugins.cc
   cmd_sweep.cc
+  cmd_train_confidence.cc
   cmd_track.cc
   cmd_tune.cc
   loop_options.cc

@@ -11,6 +11,7 @@ int RunSweep(int argc, char** argv);
 int RunTune(int argc, char** argv);
 int RunTrack(int argc, char** argv);
 int RunCompare(int argc, char** argv);
+int RunTrainConfidence(int argc, char** argv);
 
 struct Command {
   const char* name;
@@ -26,6 +27,8 @@ inline constexpr Command kCommands[] = {
     {"tune", "Tune matcher parameters in closed loop on one scene; export the best", RunTune},
     {"track", "Adapt matcher parameters online, frame by frame, over a sequence", RunTrack},
     {"compare", "Run an experiment file's matrix against defaults and a GT oracle", RunCompare},
+    {"train-confidence", "Train a learned confidence model from scenes with ground truth",
+     RunTrainConfidence},
 };
 
 }  // namespace stereoloop::cli

@@ -24,7 +24,7 @@ void PrintUsage(std::ostream& out) {
          "commands:\n";
   for (const auto& c : kCommands) {
     std::string name = c.name;
-    name.resize(10, ' ');
+    if (name.size() < 18) name.resize(18, ' ');
     out << "  " << name << c.help << "\n";
   }
   out << "\nenvironment: STEREOLOOP_PLUGIN_PATH  ':'-separated folders of plugin modules (*.so)\n"

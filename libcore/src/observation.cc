@@ -173,6 +173,7 @@ const cv::Mat& Observation::GroundTruthMask() const {
 void Observation::set_source(MatchSource source) {
   source_ = std::move(source);
   right_disparity_.reset();
+  confidence_.reset();
 }
 
 const Disparity& Observation::RightDisparity() const {
@@ -198,6 +199,11 @@ const Disparity& Observation::RightDisparity() const {
   right.roi = cv::Rect(disparity_.value.cols - roi.x - roi.width, roi.y, roi.width, roi.height);
   right_disparity_ = std::move(right);
   return *right_disparity_;
+}
+
+const ConfidenceMap& Observation::Confidence() const {
+  if (!confidence_) confidence_ = EstimateConfidence(*this);
+  return *confidence_;
 }
 
 }  // namespace stereoloop

@@ -37,6 +37,8 @@ class FastBm final : public Matcher {
   std::unique_ptr<Matcher> Clone() const override;
   // Every decision path shares stage 2's margin map into the Disparity.
   bool ProvidesUniquenessMargin() const override { return true; }
+  // cv::StereoBM's maps, bit for bit: BM's models, and the cost model for best_cost/margin.
+  std::string ConfidenceFamily() const override { return "bm"; }
   // The same files and parameters as opencv-bm: the maps are identical.
   bool WriteOpenCvYaml(const ParameterSet& params,
                        const std::filesystem::path& path) const override;

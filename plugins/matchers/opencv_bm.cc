@@ -83,6 +83,8 @@ class OpenCvBm final : public Matcher {
   // anew each call, so a fresh instance is an exact copy.
   std::unique_ptr<Matcher> Clone() const override { return std::make_unique<OpenCvBm>(); }
 
+  std::string ConfidenceFamily() const override { return "bm"; }
+
   // A fresh cv::StereoBM with every parameter set, as cv::Algorithm::save writes it.
   bool WriteOpenCvYaml(const ParameterSet& params,
                        const std::filesystem::path& path) const override {

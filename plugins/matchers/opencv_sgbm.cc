@@ -153,6 +153,8 @@ class OpenCvSgbm final : public Matcher {
   // anew each call, so a fresh instance is an exact copy.
   std::unique_ptr<Matcher> Clone() const override { return std::make_unique<OpenCvSgbm>(); }
 
+  std::string ConfidenceFamily() const override { return "sgbm"; }
+
   // A fresh cv::StereoSGBM with every parameter set, as cv::Algorithm::save writes it.
   bool WriteOpenCvYaml(const ParameterSet& params,
                        const std::filesystem::path& path) const override {

@@ -21,6 +21,10 @@ struct Disparity {
   // is 0 and the runner-up is not); meaningful only where valid. Empty when the matcher
   // does not expose its costs (opencv-bm, opencv-sgbm).
   cv::Mat uniqueness_margin;
+  // Optional, from the same matchers: CV_32SC1, the best SAD of the pixel over its block (of the
+  // pre-filtered images); meaningful only where valid. The cost features of the confidence model
+  // read it (stereoloop/confidence_features.h).
+  cv::Mat best_cost;
 
   cv::Size size() const { return value.size(); }
   int ValidCount() const;  // Valid pixels inside roi.

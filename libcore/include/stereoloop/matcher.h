@@ -60,6 +60,11 @@ class Matcher {
   // callers choosing metrics before any run (`match`, `sweep`: "every applicable metric") can
   // tell whether uniqueness-margin applies.
   virtual bool ProvidesUniquenessMargin() const { return false; }
+
+  // The family of the learned confidence models that fit this matcher's maps ("bm" for
+  // opencv-bm and fast-bm, whose maps are the same, "sgbm"); empty when none was trained
+  // (then the confidence metrics do not apply). See stereoloop/confidence_model.h.
+  virtual std::string ConfidenceFamily() const { return {}; }
 };
 
 }  // namespace stereoloop

@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "stereoloop/confidence_model.h"
 #include "stereoloop/disparity.h"
 #include "stereoloop/horopter.h"
 #include "stereoloop/matcher.h"
@@ -61,6 +62,10 @@ class Observation {
   // range. The ROI is the left disparity's, mirrored. Computed once; throws InvalidArgument when
   // there is no source, and whatever the matcher throws.
   const Disparity& RightDisparity() const;
+  // The learned per-pixel confidence P(|d - gt| <= 2 px) of the valid pixels
+  // (stereoloop/confidence_model.h), computed once. Needs a source whose matcher has a
+  // confidence family; throws InvalidArgument otherwise and IoError for a bad model file.
+  const ConfidenceMap& Confidence() const;
 
  private:
   const StereoPair* pair_;
@@ -68,6 +73,7 @@ class Observation {
   std::optional<Horopter> horopter_;
   std::optional<MatchSource> source_;
   mutable std::optional<Disparity> right_disparity_;
+  mutable std::optional<ConfidenceMap> confidence_;
   mutable cv::Mat valid_mask_, depth_, points_, horopter_mask_, gt_mask_;
 };
 

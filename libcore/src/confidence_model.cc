@@ -1,0 +1,312 @@
+#include "stereoloop/confidence_model.h"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+
+#include <opencv2/core/utility.hpp>
+
+#include "stereoloop/error.h"
+#include "stereoloop/io.h"
+#include "stereoloop/matcher.h"
+#include "stereoloop/observation.h"
+
+// The source tree's models/ (a compile definition of the build; empty when installed).
+#ifndef STEREOLOOP_SOURCE_MODELS_DIR
+#define STEREOLOOP_SOURCE_MODELS_DIR ""
+#endif
+
+namespace fs = std::filesystem;
+
+namespace stereoloop {
+
+namespace {
+
+constexpr const char* kFormat = "stereoloop-confidence-model";
+constexpr int kFormatVersion = 1;
+// Calibration look-up resolution: the score range in this many steps.
+constexpr int kLookUpSize = 4096;
+
+const char* InputsName(FeatureInputs inputs) {
+  return inputs == FeatureInputs::kDisparityAndCosts ? "disparity+costs" : "disparity";
+}
+
+[[noreturn]] void Refuse(const fs::path& path, const std::string& what) {
+  throw IoError("confidence model '" + path.string() + "': " + what +
+                "; retrain it with " + kConfidenceTrainCommand +
+                " (or point STEREOLOOP_MODEL_DIR at a folder with current models)");
+}
+
+std::vector<float> ReadFloats(const cv::FileNode& node) {
+  std::vector<float> out;
+  if (!node.isSeq()) return out;
+  for (const auto& n : node) out.push_back(static_cast<float>(static_cast<double>(n)));
+  return out;
+}
+
+std::vector<std::string> ReadStrings(const cv::FileNode& node) {
+  std::vector<std::string> out;
+  if (!node.isSeq()) return out;
+  for (const auto& n : node) out.push_back(static_cast<std::string>(n));
+  return out;
+}
+
+void WriteStrings(cv::FileStorage& fs, const char* key, const std::vector<std::string>& values) {
+  fs << key << "[";
+  for (const auto& v : values) fs << v;
+  fs << "]";
+}
+
+}  // namespace
+
+ConfidenceModel::ConfidenceModel(std::string family, FeatureInputs inputs,
+                                 std::vector<float> tables, float bias,
+                                 std::vector<float> calibration_scores,
+                                 std::vector<float> calibration_probabilities,
+                                 Provenance provenance)
+    : family_(std::move(family)),
+      inputs_(inputs),
+      tables_(std::move(tables)),
+      bias_(bias),
+      scores_(std::move(calibration_scores)),
+      probabilities_(std::move(calibration_probabilities)),
+      provenance_(std::move(provenance)) {
+  if (tables_.size() != static_cast<std::size_t>(feature_count() * kFeatureBins)) {
+    throw InvalidArgument("a confidence model needs " +
+                          std::to_string(feature_count() * kFeatureBins) + " table entries, got " +
+                          std::to_string(tables_.size()));
+  }
+  if (scores_.empty() || scores_.size() != probabilities_.size() ||
+      !std::is_sorted(scores_.begin(), scores_.end()) ||
+      !std::is_sorted(probabilities_.begin(), probabilities_.end())) {
+    throw InvalidArgument(
+        "a confidence model's calibration needs ascending scores with as many ascending "
+        "probabilities");
+  }
+  BuildLookUp();
+}
+
+void ConfidenceModel::BuildLookUp() {
+  // The score's range: the bias plus every table's extremes.
+  float lo = bias_, hi = bias_;
+  for (int j = 0; j < feature_count(); ++j) {
+    const auto first = tables_.begin() + j * kFeatureBins;
+    lo += *std::min_element(first, first + kFeatureBins);
+    hi += *std::max_element(first, first + kFeatureBins);
+  }
+  if (!(hi > lo)) hi = lo + 1.0f;
+  lookup_lo_ = lo;
+  lookup_scale_ = (kLookUpSize - 1) / (hi - lo);
+  lookup_.resize(kLookUpSize);
+  for (int k = 0; k < kLookUpSize; ++k) {
+    const float s = lo + static_cast<float>(k) / lookup_scale_;
+    // The block whose lower score bound is the last one <= s (the first block below it).
+    const auto it = std::upper_bound(scores_.begin(), scores_.end(), s);
+    const std::size_t i = it == scores_.begin() ? 0 : static_cast<std::size_t>(it - scores_.begin() - 1);
+    lookup_[static_cast<std::size_t>(k)] = probabilities_[i];
+  }
+}
+
+float ConfidenceModel::Score(const int* bins) const {
+  float s = bias_;
+  for (int j = 0; j < feature_count(); ++j) s += tables_[static_cast<std::size_t>(j * kFeatureBins + bins[j])];
+  return s;
+}
+
+float ConfidenceModel::Calibrate(float score) const {
+  const float t = (score - lookup_lo_) * lookup_scale_;
+  const int k = static_cast<int>(std::clamp(t + 0.5f, 0.0f, static_cast<float>(kLookUpSize - 1)));
+  return lookup_[static_cast<std::size_t>(k)];
+}
+
+cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
+  if (features.inputs() != inputs_) {
+    throw InvalidArgument(std::string("a confidence model for ") + InputsName(inputs_) +
+                          " features was given " + InputsName(features.inputs()) + " features");
+  }
+  const cv::Mat& valid = features.valid();
+  cv::Mat out = cv::Mat::zeros(valid.size(), CV_32FC1);
+  cv::parallel_for_(cv::Range(0, valid.rows), [&](const cv::Range& rows) {
+    int bins[16];
+    for (int y = rows.start; y < rows.end; ++y) {
+      const uchar* ok = valid.ptr<uchar>(y);
+      float* p = out.ptr<float>(y);
+      for (int x = 0; x < valid.cols; ++x) {
+        if (!ok[x]) continue;
+        features.Bins(x, y, bins);
+        p[x] = Calibrate(Score(bins));
+      }
+    }
+  });
+  return out;
+}
+
+ConfidenceModel ConfidenceModel::Load(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) Refuse(path, "no such file");
+  cv::FileStorage file;
+  try {
+    if (!file.open(path.string(), cv::FileStorage::READ)) Refuse(path, "cannot open it");
+  } catch (const cv::Exception& e) {
+    Refuse(path, std::string("not a readable model file (") + e.err + ")");
+  }
+  const cv::FileNode root = file.root();
+  if (root["format"].empty() || static_cast<std::string>(root["format"]) != kFormat) {
+    Refuse(path, std::string("not a confidence model (no 'format: ") + kFormat + "')");
+  }
+  if (static_cast<int>(root["format_version"]) != kFormatVersion) {
+    Refuse(path, "format version " + std::to_string(static_cast<int>(root["format_version"])) +
+                     ", this stereoloop reads " + std::to_string(kFormatVersion));
+  }
+  const int feature_version = static_cast<int>(root["feature_version"]);
+  if (feature_version != kConfidenceFeatureVersion) {
+    Refuse(path, "trained on feature version " + std::to_string(feature_version) +
+                     ", this stereoloop computes version " +
+                     std::to_string(kConfidenceFeatureVersion));
+  }
+  const std::string inputs_name = static_cast<std::string>(root["inputs"]);
+  FeatureInputs inputs;
+  if (inputs_name == InputsName(FeatureInputs::kDisparity)) {
+    inputs = FeatureInputs::kDisparity;
+  } else if (inputs_name == InputsName(FeatureInputs::kDisparityAndCosts)) {
+    inputs = FeatureInputs::kDisparityAndCosts;
+  } else {
+    Refuse(path, "unknown inputs '" + inputs_name + "'");
+  }
+  if (ReadStrings(root["features"]) != ConfidenceFeatureNames(inputs)) {
+    Refuse(path, "its feature list differs from this stereoloop's");
+  }
+  if (static_cast<int>(root["bins"]) != kFeatureBins) {
+    Refuse(path, "its features have " + std::to_string(static_cast<int>(root["bins"])) +
+                     " bins, this stereoloop uses " + std::to_string(kFeatureBins));
+  }
+  Provenance provenance;
+  const cv::FileNode training = root["training"];
+  provenance.command = static_cast<std::string>(training["command"]);
+  provenance.fit_scenes = ReadStrings(training["fit_scenes"]);
+  provenance.calibration_scenes = ReadStrings(training["calibration_scenes"]);
+  provenance.seed = static_cast<int>(training["seed"]);
+  provenance.parameter_sets = static_cast<int>(training["parameter_sets"]);
+  provenance.samples = static_cast<int>(training["samples"]);
+  provenance.version = static_cast<std::string>(training["version"]);
+  try {
+    return ConfidenceModel(static_cast<std::string>(root["family"]), inputs,
+                           ReadFloats(root["tables"]), static_cast<float>(static_cast<double>(root["bias"])),
+                           ReadFloats(root["calibration"]["scores"]),
+                           ReadFloats(root["calibration"]["probabilities"]), provenance);
+  } catch (const InvalidArgument& e) {
+    Refuse(path, std::string("truncated or damaged: ") + e.what());
+  }
+}
+
+void ConfidenceModel::Save(const fs::path& path) const {
+  WriteAtomically(path, [&](const fs::path& tmp) {
+    cv::FileStorage file(tmp.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+    if (!file.isOpened()) throw IoError("cannot write confidence model '" + path.string() + "'");
+    file << "format" << kFormat << "format_version" << kFormatVersion;
+    file << "feature_version" << kConfidenceFeatureVersion;
+    file << "family" << family_ << "inputs" << InputsName(inputs_);
+    WriteStrings(file, "features", ConfidenceFeatureNames(inputs_));
+    file << "bins" << kFeatureBins;
+    file << "training" << "{";
+    file << "command" << provenance_.command;
+    WriteStrings(file, "fit_scenes", provenance_.fit_scenes);
+    WriteStrings(file, "calibration_scenes", provenance_.calibration_scenes);
+    file << "seed" << static_cast<int>(provenance_.seed);
+    file << "parameter_sets" << static_cast<int>(provenance_.parameter_sets);
+    file << "samples" << static_cast<int>(provenance_.samples);
+    file << "version" << provenance_.version;
+    file << "}";
+    file << "bias" << bias_;
+    file << "tables" << tables_;
+    file << "calibration" << "{" << "scores" << scores_ << "probabilities" << probabilities_
+         << "}";
+    file.release();
+  });
+}
+
+std::string ConfidenceModelFileName(const std::string& family, FeatureInputs inputs) {
+  return "confidence-" + family +
+         (inputs == FeatureInputs::kDisparityAndCosts ? "-costs" : "") + ".yml";
+}
+
+fs::path ConfidenceModelFolder() {
+  if (const char* env = std::getenv("STEREOLOOP_MODEL_DIR"); env != nullptr && *env != '\0') {
+    return env;
+  }
+  std::error_code ec;
+  const fs::path source = STEREOLOOP_SOURCE_MODELS_DIR;
+  if (!source.empty() && fs::is_directory(source, ec)) return source;
+  Dl_info info;
+  if (dladdr(reinterpret_cast<void*>(&ConfidenceModelFolder), &info) != 0 &&
+      info.dli_fname != nullptr) {
+    fs::path library = fs::weakly_canonical(fs::path(info.dli_fname), ec);
+    if (ec) library = fs::path(info.dli_fname);
+    return library.parent_path().parent_path() / "share" / "stereoloop" / "models";
+  }
+  return {};
+}
+
+std::shared_ptr<const ConfidenceModel> FindConfidenceModel(const std::string& family,
+                                                           FeatureInputs inputs) {
+  static std::mutex mutex;
+  static std::map<fs::path, std::shared_ptr<const ConfidenceModel>> cache;
+  if (family.empty()) throw NotFound("the matcher has no confidence model family");
+  const fs::path path = ConfidenceModelFolder() / ConfidenceModelFileName(family, inputs);
+  std::lock_guard<std::mutex> lock(mutex);
+  auto it = cache.find(path);
+  if (it != cache.end()) return it->second;
+  auto model = std::make_shared<const ConfidenceModel>(ConfidenceModel::Load(path));
+  cache.emplace(path, model);
+  return model;
+}
+
+namespace {
+
+// The model inputs for an observation: costs when the disparity has them and a cost model file
+// exists for the family, else the disparity-only model.
+FeatureInputs InputsFor(const Observation& observation, const std::string& family) {
+  const Disparity& d = observation.disparity();
+  if (d.best_cost.empty() || d.uniqueness_margin.empty()) return FeatureInputs::kDisparity;
+  std::error_code ec;
+  const fs::path costs =
+      ConfidenceModelFolder() / ConfidenceModelFileName(family, FeatureInputs::kDisparityAndCosts);
+  return fs::is_regular_file(costs, ec) ? FeatureInputs::kDisparityAndCosts
+                                        : FeatureInputs::kDisparity;
+}
+
+}  // namespace
+
+bool ConfidenceApplicable(const Observation& observation, std::string* why) {
+  if (!observation.has_source()) {
+    if (why) {
+      *why =
+          "needs the matcher that produced the disparity (its features include a right-view "
+          "match), and this observation has none";
+    }
+    return false;
+  }
+  if (observation.source()->matcher->ConfidenceFamily().empty()) {
+    if (why) {
+      *why = "this matcher has no confidence model family (opencv-bm, fast-bm and opencv-sgbm "
+             "have; train one with " + std::string(kConfidenceTrainCommand) + ")";
+    }
+    return false;
+  }
+  return true;
+}
+
+ConfidenceMap EstimateConfidence(const Observation& observation) {
+  std::string why;
+  if (!ConfidenceApplicable(observation, &why)) throw InvalidArgument("confidence " + why);
+  const std::string family = observation.source()->matcher->ConfidenceFamily();
+  const FeatureInputs inputs = InputsFor(observation, family);
+  const auto model = FindConfidenceModel(family, inputs);
+  const ConfidenceFeatures features(observation, inputs);
+  return {model->Predict(features), ConfidenceModelFileName(family, inputs), inputs};
+}
+
+}  // namespace stereoloop

@@ -1,0 +1,86 @@
+// The learned confidence's metrics (GT-free): the mean confidence of the returned pixels and the
+// predicted error rates, the estimates of gt-bad-2 and gt-err-2 (Observation::Confidence()).
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "stereoloop/confidence_model.h"
+#include "stereoloop/metric.h"
+#include "stereoloop/observation.h"
+#include "stereoloop/registry.h"
+
+namespace stereoloop::metrics {
+namespace {
+
+// Sums of the confidence P over the valid ROI pixels V, and the ROI's size.
+struct ConfidenceSums {
+  double valid = 0.0;     // |V|
+  double good = 0.0;      // sum over V of P
+  double roi = 0.0;       // |ROI|
+};
+
+ConfidenceSums Sum(const Observation& observation) {
+  const cv::Mat& p = observation.Confidence().probability;
+  const cv::Mat& valid = observation.ValidMask();
+  ConfidenceSums s;
+  s.valid = cv::countNonZero(valid);
+  s.good = cv::sum(p)[0];  // P is 0 outside V.
+  const cv::Rect image(0, 0, valid.cols, valid.rows);
+  const cv::Rect roi = observation.disparity().roi & image;
+  s.roi = roi.area() > 0 ? roi.area() : image.area();
+  return s;
+}
+
+class ConfidenceMetric : public Metric {
+ public:
+  bool Applicable(const Observation& observation, std::string* why) const override {
+    return ConfidenceApplicable(observation, why);
+  }
+};
+
+// mean over V of P [fraction, maximise]: the expected share of returned pixels within 2 px.
+class MeanConfidence : public ConfidenceMetric {
+ public:
+  MetricInfo Info() const override { return {"fraction", Direction::kMaximize, false}; }
+  MetricValue Evaluate(const Observation& observation) const override {
+    const ConfidenceSums s = Sum(observation);
+    if (s.valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
+    return MetricValue::Of(s.good / s.valid);
+  }
+};
+
+// 100 * (|ROI| - sum over V of P) / |ROI| [%]: the expected share of the ROI that is missing or
+// off by more than 2 px, the GT-free estimate of gt-bad-2.
+class PredictedBad2 : public ConfidenceMetric {
+ public:
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false}; }
+  MetricValue Evaluate(const Observation& observation) const override {
+    const ConfidenceSums s = Sum(observation);
+    if (s.roi == 0) return MetricValue::Undefined("empty evaluation ROI");
+    return MetricValue::Of(100.0 * (s.roi - s.good) / s.roi);
+  }
+};
+
+// 100 * sum over V of (1 - P) / |V| [%]: the expected share of returned pixels off by more than
+// 2 px, the GT-free estimate of gt-err-2.
+class PredictedErr2 : public ConfidenceMetric {
+ public:
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false}; }
+  MetricValue Evaluate(const Observation& observation) const override {
+    const ConfidenceSums s = Sum(observation);
+    if (s.valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
+    return MetricValue::Of(100.0 * (s.valid - s.good) / s.valid);
+  }
+};
+
+}  // namespace
+}  // namespace stereoloop::metrics
+
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::MeanConfidence, "confidence",
+                           "Mean learned confidence P(|d - gt| <= 2 px) of the valid pixels "
+                           "[fraction, maximise; GT-free; a model per matcher family]")
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::PredictedBad2, "predicted-bad-2",
+                           "Predicted share of the ROI missing or off by > 2 px: 100 * (|ROI| - "
+                           "sum P) / |ROI|, the GT-free estimate of gt-bad-2 [%, minimise]")
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::PredictedErr2, "predicted-err-2",
+                           "Predicted share of valid pixels off by > 2 px: 100 * sum (1 - P) / "
+                           "|V|, the GT-free estimate of gt-err-2 [%, minimise]")
