@@ -14,6 +14,7 @@ include(GoogleTest)
 stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/libcore/src/actuator_space_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/adaptive_matcher_test.cc
+  ${PROJECT_SOURCE_DIR}/libcore/src/confidence_model_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/config_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/controller_options_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/disparity_io_test.cc
@@ -35,6 +36,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/plugins/matchers/opencv_matchers_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/density_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/gt_metrics_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/metrics/confidence_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/lr_consistency_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/metric_evaluation_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/outlier_fraction_test.cc
@@ -50,6 +52,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/libexperiments/src/evaluation_journal_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/job_record_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/plot_test.cc
+  ${PROJECT_SOURCE_DIR}/libexperiments/src/confidence_train_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/sweep_run_test.cc
   bad_input_matrix_test.cc
   cli_test.cc

@@ -69,6 +69,7 @@ ConfidenceModel::ConfidenceModel(std::string family, FeatureInputs inputs,
                                  Provenance provenance)
     : family_(std::move(family)),
       inputs_(inputs),
+      feature_count_(static_cast<int>(ConfidenceFeatureNames(inputs).size())),
       tables_(std::move(tables)),
       bias_(bias),
       scores_(std::move(calibration_scores)),

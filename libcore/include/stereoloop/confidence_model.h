@@ -53,7 +53,7 @@ class ConfidenceModel {
   const std::string& family() const { return family_; }
   FeatureInputs inputs() const { return inputs_; }
   const Provenance& provenance() const { return provenance_; }
-  int feature_count() const { return static_cast<int>(ConfidenceFeatureNames(inputs_).size()); }
+  int feature_count() const { return feature_count_; }
 
   // The uncalibrated score of quantised features (feature_count() bin indices).
   float Score(const int* bins) const;
@@ -69,6 +69,7 @@ class ConfidenceModel {
 
   std::string family_;
   FeatureInputs inputs_ = FeatureInputs::kDisparity;
+  int feature_count_ = 0;  // Of inputs_ (ConfidenceFeatureNames).
   std::vector<float> tables_;  // feature_count() x kFeatureBins, row-major.
   float bias_ = 0.0f;
   // Isotonic calibration: probabilities_[k] for scores in [scores_[k], scores_[k+1]); ascending.

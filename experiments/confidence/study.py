@@ -1,0 +1,292 @@
+#!/usr/bin/python3
+"""Study 6: the expected-error objective of the learned confidence against the earlier GT-free
+objectives, for BM and SGBM, judged by ground truth on scenes the model was not trained on.
+
+Usage: experiments/confidence/study.py [--out DIR] [--family bm|sgbm ...] [--quick] [--no-tune]
+
+1. Grid. Per scene and family, one `stereoloop sweep` over a grid of the family's actuators
+   records every metric (GT-free, the confidence's predictions, GT) at every point; the
+   baselines (OpenCV's default BM; OpenCV's sample SGBM and ROS 2 stereo_image_proc's SGBM) are
+   run with `stereoloop match`.
+2. Prediction. Per scene: Spearman's rank correlation of predicted-bad-2 with gt-bad-2 over the
+   grid, and predicted-err-2 against gt-err-2 at the baseline.
+3. Picks. Each candidate objective picks its minimum of the grid; a pick *dominates* the baseline
+   when its gt-density is not lower and its gt-err-2 at most 0.25 points higher. The constrained
+   oracle is the least gt-bad-2 among the grid points that dominate the baseline.
+4. Closed loop (unless --no-tune): `stereoloop tune` with no loop flags (each matcher's default
+   preset) on every scene, judged the same way.
+
+The split (scenes.py) was fixed before any result: FIT and CALIBRATION trained the model, TEST
+judges it. Writes OUT/report.md and OUT/study.json; prints the report.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scenes import CALIBRATION, DATA, FIT, ROOT, SCENES, TEST  # noqa: E402
+
+BIN = os.path.join(os.environ.get("BUILD_DIR", os.path.join(ROOT, "build")), "bin", "stereoloop")
+ERR_TOLERANCE = 0.25  # gt-err-2 may rise this much [points] and still count as not higher.
+
+FAMILIES = {
+    "bm": {
+        "matcher": "opencv-bm",
+        "grid": ["uniquenessRatio=0:50:5", "blockSize=7:35:2", "textureThreshold=0:20:10",
+                 "speckleWindowSize=0:200:100"],
+        "quick_grid": ["uniquenessRatio=0:45:15", "blockSize=9:21:6",
+                       "textureThreshold=0:20:10", "speckleWindowSize=0:100:100"],
+        "fixed": {"speckleRange": 4},
+        "baselines": {"opencv-default": {}},
+    },
+    "sgbm": {
+        "matcher": "opencv-sgbm",
+        "grid": ["blockSize=3:15:4", "P1=50:800:250", "P2=800:3200:800",
+                 "uniquenessRatio=0:20:10", "speckleWindowSize=0:100:100"],
+        "quick_grid": ["blockSize=3:7:4", "P1=50:800:750", "P2=800:3200:2400",
+                       "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
+        "fixed": {"speckleRange": 2, "disp12MaxDiff": 1, "preFilterCap": 63},
+        # samples/cpp/stereo_match.cpp for grey images (speckleRange 2: the sample's 32 is
+        # beyond stereoloop's bound), and ROS 2 stereo_image_proc's disparity node defaults.
+        "baselines": {
+            "opencv-sample": {"blockSize": 5, "P1": 200, "P2": 800, "uniquenessRatio": 10,
+                              "speckleWindowSize": 100, "speckleRange": 2, "disp12MaxDiff": 1,
+                              "preFilterCap": 63, "mode": 0},
+            "ros2-default": {"blockSize": 15, "P1": 200, "P2": 400, "uniquenessRatio": 15,
+                             "speckleWindowSize": 100, "speckleRange": 4, "disp12MaxDiff": 0,
+                             "preFilterCap": 31, "mode": 0},
+        },
+    },
+}
+
+GT_KEYS = ("gt-bad-2", "gt-err-2", "gt-density")
+
+
+def run(cmd):
+    r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{r.stderr}")
+
+
+def scene_args(scene, family, extra=None):
+    folder, ndisp = SCENES[scene]
+    args = ["--scene", os.path.join(DATA, folder), "--matcher", FAMILIES[family]["matcher"],
+            "--set", f"numDisparities={ndisp}"]
+    for k, v in dict(FAMILIES[family]["fixed"], **(extra or {})).items():
+        args += ["--set", f"{k}={v:g}"]
+    return args
+
+
+def sweep(scene, family, out, quick):
+    path = os.path.join(out, "sweep.csv")
+    if not os.path.exists(path):
+        grid = FAMILIES[family]["quick_grid" if quick else "grid"]
+        cmd = [BIN, "sweep"] + scene_args(scene, family) + ["--no-plot", "--out", out]
+        for a in grid:
+            cmd += ["--actuator", a]
+        run(cmd)
+    with open(os.path.join(out, "sweep.json")) as f:
+        info = json.load(f)
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    table = {}
+    for name in rows[0].keys():
+        col = []
+        for r in rows:
+            try:
+                col.append(float(r[name]))
+            except (TypeError, ValueError):
+                col.append(math.nan)
+        table[name] = np.array(col)
+    return table, {m["name"]: m for m in info["metrics"]}
+
+
+def match(scene, family, params, out):
+    path = os.path.join(out, "metrics.json")
+    if not os.path.exists(path):
+        run([BIN, "match"] + scene_args(scene, family, params) + ["--out", out])
+    with open(path) as f:
+        m = json.load(f)
+    values = m.get("metrics", m)
+    return {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in values.items()}
+
+
+def tune(scene, family, out):
+    path = os.path.join(out, "result.json")
+    if not os.path.exists(path):
+        run([BIN, "tune"] + scene_args(scene, family) + ["--seed", "1", "--no-plot", "--out", out])
+    with open(path) as f:
+        return json.load(f)
+
+
+def ranks(x):
+    order = np.argsort(x, kind="mergesort")
+    r = np.empty(len(x))
+    r[order] = np.arange(len(x))
+    sx = x[order]
+    i = 0
+    while i < len(sx):
+        j = i
+        while j + 1 < len(sx) and sx[j + 1] == sx[i]:
+            j += 1
+        r[order[i:j + 1]] = 0.5 * (i + j)
+        i = j + 1
+    return r
+
+
+def spearman(a, b):
+    ok = np.isfinite(a) & np.isfinite(b)
+    if ok.sum() < 3 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
+        return math.nan
+    return float(np.corrcoef(ranks(a[ok]), ranks(b[ok]))[0, 1])
+
+
+def dominates(point, base):
+    return (point["gt-density"] >= base["gt-density"] and
+            point["gt-err-2"] <= base["gt-err-2"] + ERR_TOLERANCE)
+
+
+def candidates(table):
+    """(label, cost over the grid rows). Costs follow objective.h: % / 100, fractions / 1."""
+    def col(m):
+        v = table.get(m)
+        return np.where(np.isfinite(v), v, np.inf) if v is not None else None
+    out = []
+    pb, pe = col("predicted-bad-2"), col("predicted-err-2")
+    if pb is not None:
+        out.append(("predicted-bad-2", pb / 100))
+        for lam in (0.5, 1, 2, 4):
+            out.append((f"predicted-bad-2+{lam:g}*predicted-err-2", pb / 100 + lam * pe / 100))
+    dens, lr, of = col("density"), col("lr-consistency"), col("outlier-fraction")
+    if dens is not None and lr is not None and of is not None:
+        out.append(("density+2*lr-consistency+2*outlier-fraction (bm-recommended)",
+                    -dens / 100 - 2 * lr + 2 * of))
+    if col("p8-entropy") is not None:
+        out.append(("p8-entropy", col("p8-entropy")))
+    if dens is not None:
+        out.append(("density", -dens / 100))
+    return out
+
+
+def fmt(v, d=2):
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.{d}f}"
+
+
+def study_family(family, scenes, out, quick, do_tune):
+    fam = FAMILIES[family]
+    res = {}
+    t0 = time.time()
+    for i, scene in enumerate(scenes):
+        table, _ = sweep(scene, family, os.path.join(out, family, "grid", scene), quick)
+        bases = {b: match(scene, family, p, os.path.join(out, family, "baseline", b, scene))
+                 for b, p in fam["baselines"].items()}
+        r = {"baselines": {b: {k: v.get(k, math.nan) for k in GT_KEYS + ("predicted-bad-2",
+                                                                          "predicted-err-2")}
+                           for b, v in bases.items()}}
+        r["spearman"] = spearman(table["predicted-bad-2"], table["gt-bad-2"])
+        base = r["baselines"][next(iter(fam["baselines"]))]
+        ok = np.array([dominates({k: table[k][j] for k in GT_KEYS}, base)
+                       for j in range(len(table["gt-bad-2"]))])
+        r["constrained_oracle"] = float(np.min(table["gt-bad-2"][ok])) if ok.any() else math.nan
+        r["oracle"] = float(np.nanmin(table["gt-bad-2"]))
+        r["picks"] = {}
+        for label, c in candidates(table):
+            j = int(np.argmin(c))
+            p = {k: float(table[k][j]) for k in GT_KEYS}
+            p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
+            r["picks"][label] = p
+        if do_tune:
+            t = tune(scene, family, os.path.join(out, family, "tune", scene))
+            best = t.get("best", {}).get("metrics", {})
+            p = {k: best.get(k, math.nan) for k in GT_KEYS}
+            p = {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in p.items()}
+            p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
+            p["evaluations"] = t.get("evaluations")
+            p["objective"] = t.get("objective")
+            r["tune"] = p
+        res[scene] = r
+        done = i + 1
+        left = (time.time() - t0) / done * (len(scenes) - done)
+        if sys.stderr.isatty():
+            print(f"\r{family}: {done}/{len(scenes)} scenes, about {left:.0f} s left", end="",
+                  file=sys.stderr, flush=True)
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+    return res
+
+
+def report(family, res, lines):
+    fam = FAMILIES[family]
+    test = [s for s in TEST if s in res]
+    lines.append(f"\n### {family} ({fam['matcher']})\n")
+    lines.append(f"Test scenes (not used in training): {', '.join(test)}.\n")
+    lines.append("| scene | split | Spearman(predicted-bad-2, gt-bad-2) | " +
+                 " | ".join(f"{b}: predicted-err-2 / gt-err-2" for b in fam["baselines"]) + " |")
+    lines.append("|---|---|---|" + "---|" * len(fam["baselines"]))
+    for s, r in res.items():
+        split = "test" if s in TEST else ("fit" if s in FIT else "calibration")
+        cells = [f"{fmt(v['predicted-err-2'])} / {fmt(v['gt-err-2'])}"
+                 for v in r["baselines"].values()]
+        lines.append(f"| {s} | {split} | {fmt(r['spearman'])} | " + " | ".join(cells) + " |")
+    rho = [res[s]["spearman"] for s in test]
+    gaps = {b: [abs(res[s]["baselines"][b]["predicted-err-2"] - res[s]["baselines"][b]["gt-err-2"])
+                for s in test] for b in fam["baselines"]}
+    lines.append(f"\nTest scenes: median Spearman {fmt(float(np.nanmedian(rho)))}; mean "
+                 "|predicted-err-2 - gt-err-2| at the baseline " +
+                 ", ".join(f"{b} {fmt(float(np.nanmean(g)))} points" for b, g in gaps.items()) + ".\n")
+    first = next(iter(fam["baselines"]))
+    labels = list(next(iter(res.values()))["picks"])
+    if "tune" in next(iter(res.values())):
+        labels.append("tune (default loop)")
+    lines.append(f"| objective (grid pick) | test: dominates {first} | test: mean gt-bad-2 | "
+                 "test: mean gt-err-2 | test: mean gt-density |")
+    lines.append("|---|---|---|---|---|")
+    for label in labels:
+        picks = [res[s]["tune"] if label.startswith("tune") else res[s]["picks"][label]
+                 for s in test]
+        wins = sum(p["dominates"][first] for p in picks)
+        lines.append(f"| {label} | {wins}/{len(test)} | "
+                     f"{fmt(float(np.nanmean([p['gt-bad-2'] for p in picks])))} | "
+                     f"{fmt(float(np.nanmean([p['gt-err-2'] for p in picks])))} | "
+                     f"{fmt(float(np.nanmean([p['gt-density'] for p in picks])))} |")
+    b = [res[s]["baselines"][first] for s in test]
+    lines.append(f"| baseline {first} | - | {fmt(float(np.nanmean([v['gt-bad-2'] for v in b])))} | "
+                 f"{fmt(float(np.nanmean([v['gt-err-2'] for v in b])))} | "
+                 f"{fmt(float(np.nanmean([v['gt-density'] for v in b])))} |")
+    lines.append(f"| constrained oracle | - | "
+                 f"{fmt(float(np.nanmean([res[s]['constrained_oracle'] for s in test])))} | | |")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(ROOT, "out", "confidence"))
+    ap.add_argument("--family", action="append", choices=sorted(FAMILIES))
+    ap.add_argument("--quick", action="store_true", help="three scenes and coarse grids")
+    ap.add_argument("--no-tune", action="store_true")
+    args = ap.parse_args()
+    scenes = ["teddy", "cones", "Rocks1"] if args.quick else list(SCENES)
+    lines = ["## Study 6: the learned confidence and the expected-error objective\n",
+             f"Split (experiments/confidence/scenes.py, fixed before any result): fit "
+             f"{', '.join(FIT)}; calibration {', '.join(CALIBRATION)}; test {', '.join(TEST)}."]
+    study = {}
+    for family in args.family or sorted(FAMILIES):
+        study[family] = study_family(family, scenes, args.out, args.quick, not args.no_tune)
+        report(family, study[family], lines)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "study.json"), "w") as f:
+        json.dump(study, f, indent=1)
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(args.out, "report.md"), "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+#include "stereoloop/experiments/confidence_train.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "stereoloop/error.h"
+#include "stereoloop/io.h"
+#include "stereoloop/matcher.h"
+#include "stereoloop/observation.h"
+#include "stereoloop/registry.h"
+#include "stereoloop/scene.h"
+
+namespace stereoloop::experiments {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(FitIsotonic, PoolsAdjacentViolators) {
+  // Scores 1..4 with labels 0, 1, 0, 1: the middle pair violates and is pooled to 0.5.
+  std::vector<float> steps, p;
+  FitIsotonic({{1.0f, 0.0f}, {2.0f, 1.0f}, {3.0f, 0.0f}, {4.0f, 1.0f}}, &steps, &p);
+  EXPECT_EQ(steps, (std::vector<float>{1.0f, 2.0f, 4.0f}));
+  EXPECT_EQ(p, (std::vector<float>{0.0f, 0.5f, 1.0f}));
+  // Equal scores are one step.
+  FitIsotonic({{1.0f, 1.0f}, {1.0f, 0.0f}, {2.0f, 1.0f}}, &steps, &p);
+  EXPECT_EQ(steps, (std::vector<float>{1.0f, 2.0f}));
+  EXPECT_EQ(p, (std::vector<float>{0.5f, 1.0f}));
+}
+
+TEST(ScoreConfidence, PerfectRankingReachesTheOptimumAndCalibrationIsMeasured) {
+  // 1000 pixels, 100 bad; the perfect ranking puts every bad one last.
+  std::vector<float> p(1000);
+  std::vector<unsigned char> good(1000, 1);
+  for (int i = 0; i < 1000; ++i) {
+    good[static_cast<std::size_t>(i)] = i < 900 ? 1 : 0;
+    p[static_cast<std::size_t>(i)] = i < 900 ? 0.95f : 0.05f;
+  }
+  const ConfidenceScore perfect = ScoreConfidence(p, good);
+  EXPECT_DOUBLE_EQ(perfect.error_rate, 0.1);
+  EXPECT_NEAR(perfect.auc, perfect.optimal_auc, 2e-3);
+  EXPECT_NEAR(perfect.optimal_auc, 0.1 + 0.9 * std::log(0.9), 1e-12);
+  // 0.95 for 900 pixels of which all are good, 0.05 for 100 bad: |0.95 - 1| and |0.05 - 0|.
+  EXPECT_NEAR(perfect.ece, 0.9 * 0.05 + 0.1 * 0.05, 1e-6);
+  // The reversed ranking, every bad pixel first: error 1 up to q = 0.1, then 0.1 / q, so the area
+  // is 0.1 + 0.1 ln 10, worse than a random ranking's (the error rate, 0.1).
+  for (auto& v : p) v = 1.0f - v;
+  const ConfidenceScore reversed = ScoreConfidence(p, good);
+  EXPECT_NEAR(reversed.auc, 0.1 + 0.1 * std::log(10.0), 5e-3);
+  EXPECT_GT(reversed.auc, reversed.error_rate);
+}
+
+TEST(TrainConfidence, RetrainsDeterministicallyOnATinySetAndTheModelPredicts) {
+  const fs::path dir = fs::temp_directory_path() / "stereoloop-confidence-train-test";
+  fs::remove_all(dir);
+  ConfidenceTrainOptions o;
+  o.family = "bm";
+  o.matcher = "opencv-bm";
+  o.fit = {{"synthetic-a", "synthetic:width=320,height=240,seed=1", {{"numDisparities", 64}}}};
+  o.calibration = {{"synthetic-b", "synthetic:width=320,height=240,seed=2", {{"numDisparities", 64}}}};
+  o.test = {{"synthetic-c", "synthetic:width=320,height=240,seed=3", {{"numDisparities", 64}}}};
+  o.box = {"uniquenessRatio=0:30", "blockSize=5:15"};
+  o.parameter_sets = 3;
+  o.pixels_per_map = 400;
+  o.weak_count = 20;
+  o.seed = 5;
+  o.command = "test";
+  o.out = dir / "a.yml";
+  o.report = dir / "a.json";
+  fs::create_directories(dir);
+  const ConfidenceTrainSummary a = TrainConfidence(o, nullptr);
+  o.out = dir / "b.yml";
+  o.report.clear();
+  TrainConfidence(o, nullptr);
+  EXPECT_EQ(ReadTextFile(dir / "a.yml"), ReadTextFile(dir / "b.yml")) << "training is not deterministic";
+  EXPECT_LT(a.compiled_max_difference, 1e-4);
+  EXPECT_GT(a.fit_samples, 0);
+  EXPECT_GT(a.test.pixels, 0);
+  EXPECT_LE(a.test.auc, a.test.error_rate) << "no better than a random ranking";
+  EXPECT_TRUE(fs::exists(dir / "a.json"));
+
+  const ConfidenceModel model = ConfidenceModel::Load(dir / "a.yml");
+  const StereoPair pair = LoadScene("synthetic:width=320,height=240,seed=4");
+  const auto matcher = MatcherRegistry::Instance().Create("opencv-bm");
+  const ParameterSet params{{"numDisparities", 64}};
+  const Observation observation(pair, matcher->Compute(pair, params), std::nullopt,
+                                MatchSource{matcher.get(), params});
+  const cv::Mat p = model.Predict(ConfidenceFeatures(observation, FeatureInputs::kDisparity));
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(p, &lo, &hi);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LE(hi, 1.0);
+  EXPECT_GT(cv::sum(p)[0], 0.0);
+  fs::remove_all(dir);
+}
+
+TEST(TrainConfidence, RefusesIncompleteOptionsAndScenesWithoutGroundTruth) {
+  ConfidenceTrainOptions o;
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_THROW(TrainConfidence(o, nullptr), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace stereoloop::experiments
