@@ -39,7 +39,9 @@ ERR_TOLERANCE = 0.25  # gt-err-2 may rise this much [points] and still count as 
 FAMILIES = {
     "bm": {
         "matcher": "opencv-bm",
-        "grid": ["uniquenessRatio=0:50:5", "blockSize=7:35:2", "textureThreshold=0:20:10",
+        # 432 points; OpenCV's default (blockSize 21, uniquenessRatio 15 is not on it: the
+        # baseline is a `match` of its own).
+        "grid": ["uniquenessRatio=0:50:10", "blockSize=7:35:4", "textureThreshold=0:20:10",
                  "speckleWindowSize=0:200:100"],
         "quick_grid": ["uniquenessRatio=0:45:15", "blockSize=9:21:6",
                        "textureThreshold=0:20:10", "speckleWindowSize=0:100:100"],
@@ -48,8 +50,11 @@ FAMILIES = {
     },
     "sgbm": {
         "matcher": "opencv-sgbm",
-        "grid": ["blockSize=3:15:4", "P1=50:800:250", "P2=800:3200:800",
-                 "uniquenessRatio=0:20:10", "speckleWindowSize=0:100:100"],
+        # 64 points around OpenCV's sample (which is on it).
+        "grid": ["blockSize=3:9:2", "P1=200:800:600", "P2=800:3200:2400",
+                 "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
+        "scenes": TEST,  # SGBM runs 10-50x longer than BM: the test scenes only.
+        "budget": 60,
         "quick_grid": ["blockSize=3:7:4", "P1=50:800:750", "P2=800:3200:2400",
                        "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
         "fixed": {"speckleRange": 2, "disp12MaxDiff": 1, "preFilterCap": 63},
@@ -121,7 +126,9 @@ def match(scene, family, params, out):
 def tune(scene, family, out):
     path = os.path.join(out, "result.json")
     if not os.path.exists(path):
-        run([BIN, "tune"] + scene_args(scene, family) + ["--seed", "1", "--no-plot", "--out", out])
+        budget = FAMILIES[family].get("budget")
+        run([BIN, "tune"] + scene_args(scene, family) + ["--seed", "1", "--no-plot", "--out", out] +
+            (["--budget", str(budget)] if budget else []))
     with open(path) as f:
         return json.load(f)
 
@@ -153,8 +160,10 @@ def dominates(point, base):
             point["gt-err-2"] <= base["gt-err-2"] + ERR_TOLERANCE)
 
 
-def candidates(table):
-    """(label, cost over the grid rows). Costs follow objective.h: % / 100, fractions / 1."""
+def candidates(table, start=None):
+    """(label, cost over the grid rows). Costs follow objective.h: % / 100, fractions / 1, and a
+    violated constraint adds 10 x its normalised violation. `start`: the start point's metrics,
+    for constraints relative to it."""
     def col(m):
         v = table.get(m)
         return np.where(np.isfinite(v), v, np.inf) if v is not None else None
@@ -162,8 +171,13 @@ def candidates(table):
     pb, pe = col("predicted-bad-2"), col("predicted-err-2")
     if pb is not None:
         out.append(("predicted-bad-2", pb / 100))
-        for lam in (0.5, 1, 2, 4):
+        for lam in (1, 2, 4, 8, 16):
             out.append((f"predicted-bad-2+{lam:g}*predicted-err-2", pb / 100 + lam * pe / 100))
+        if start is not None:
+            for margin in (0.0, 0.5, 1.0):
+                bound = start["predicted-err-2"] + margin
+                out.append((f"predicted-bad-2 s.t. predicted-err-2<=start+{margin:g}",
+                            pb / 100 + 10 * np.maximum(0, pe - bound) / 100))
     dens, lr, of = col("density"), col("lr-consistency"), col("outlier-fraction")
     if dens is not None and lr is not None and of is not None:
         out.append(("density+2*lr-consistency+2*outlier-fraction (bm-recommended)",
@@ -197,14 +211,14 @@ def study_family(family, scenes, out, quick, do_tune):
         r["constrained_oracle"] = float(np.min(table["gt-bad-2"][ok])) if ok.any() else math.nan
         r["oracle"] = float(np.nanmin(table["gt-bad-2"]))
         r["picks"] = {}
-        for label, c in candidates(table):
+        for label, c in candidates(table, base):
             j = int(np.argmin(c))
             p = {k: float(table[k][j]) for k in GT_KEYS}
             p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
             r["picks"][label] = p
         if do_tune:
             t = tune(scene, family, os.path.join(out, family, "tune", scene))
-            best = t.get("best", {}).get("metrics", {})
+            best = t.get("metrics", {})
             p = {k: best.get(k, math.nan) for k in GT_KEYS}
             p = {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in p.items()}
             p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
@@ -277,7 +291,8 @@ def main():
              f"{', '.join(FIT)}; calibration {', '.join(CALIBRATION)}; test {', '.join(TEST)}."]
     study = {}
     for family in args.family or sorted(FAMILIES):
-        study[family] = study_family(family, scenes, args.out, args.quick, not args.no_tune)
+        fam_scenes = [s for s in scenes if s in FAMILIES[family].get("scenes", scenes)] or scenes
+        study[family] = study_family(family, fam_scenes, args.out, args.quick, not args.no_tune)
         report(family, study[family], lines)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "study.json"), "w") as f:

@@ -12,18 +12,18 @@ namespace stereoloop {
 
 namespace {
 
-// Version 1. Ranges in each feature's unit (docs/metrics.md, "Per-pixel confidence").
+// Version 2 (version 1 also had valid-share-5, valid-share-15 and invalid-distance: they
+// describe the map's density, not the pixel's match, and a controller raised the predicted quality
+// by making the map denser). Ranges in each feature's unit (docs/metrics.md, "Per-pixel confidence").
 constexpr FeatureDefinition kDefinitions[] = {
     {"lr-diff", 0.0f, 8.0f, false},             // px; 8 = no valid match in the right view
-    {"valid-share-5", 0.0f, 1.0f, false},       // fraction of the 5x5 window
-    {"valid-share-15", 0.0f, 1.0f, false},      // fraction of the 15x15 window
     {"mean-deviation-5", 0.0f, 8.0f, false},    // px
     {"std-5", 0.0f, 8.0f, false},               // px
     {"std-15", 0.0f, 16.0f, false},             // px
-    {"invalid-distance", 0.0f, 32.0f, false},   // px (L1)
     {"border-distance", 0.0f, 64.0f, false},    // px
     {"disparity-position", 0.0f, 1.0f, false},  // fraction of the search range
     {"texture", 0.0f, 24.0f, false},            // grey levels / px
+    {"distinctiveness", 0.0f, 24.0f, false},    // grey levels
     {"match-error", 0.0f, 32.0f, false},        // grey levels
     {"zero-shift-gain", -8.0f, 24.0f, false},   // grey levels
     {"cost-margin", 1.0f, 3.0f, true},          // ratio
@@ -107,13 +107,26 @@ ConfidenceFeatures::ConfidenceFeatures(const Observation& observation, FeatureIn
   sum15_ = WindowSum(d, 15);
   sq5_ = WindowSum(d2, 5);
   sq15_ = WindowSum(d2, 15);
-  cv::distanceTransform(valid_, invalid_distance_, cv::DIST_L1, 3, CV_32F);
 
   // Image features on the grey views.
   const StereoPair& pair = observation.pair();
   cv::Mat gx;
   cv::Sobel(pair.left, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);  // dI/dx [grey / px]
   texture_ = WindowMean(cv::abs(gx), 9);
+  // Distinctiveness (Manduchi & Tomasi): how unlike its neighbours along the row the left view's
+  // 7x7 window is, the least mean |I_L(x) - I_L(x + s)| over s = +-2, +-4, +-8. A window that
+  // repeats along the epipolar line has several equally good matches.
+  cv::Mat left_f;
+  pair.left.convertTo(left_f, CV_32F);
+  distinctiveness_ = cv::Mat(left_f.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::max()));
+  for (int s : {-8, -4, -2, 2, 4, 8}) {
+    cv::Mat shifted;
+    const cv::Mat m = (cv::Mat_<float>(2, 3) << 1, 0, -s, 0, 1, 0);
+    cv::warpAffine(left_f, shifted, m, left_f.size(), cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+    cv::Mat diff;
+    cv::absdiff(left_f, shifted, diff);
+    cv::min(distinctiveness_, WindowMean(diff, 7), distinctiveness_);
+  }
   cv::Mat zero;
   cv::absdiff(pair.left, pair.right, zero);
   zero_error_ = WindowMean(zero, 5);
@@ -149,27 +162,25 @@ void ConfidenceFeatures::Values(int x, int y, float* out) const {
     if (std::isfinite(dr)) lr = std::min(8.0f, std::abs(d - dr));
   }
   out[0] = lr;
-  const float n5 = count5_.at<float>(y, x), n15 = count15_.at<float>(y, x);
-  out[1] = n5 / 25.0f;
-  out[2] = n15 / 225.0f;
   // n >= 1: the pixel itself is valid.
+  const float n5 = count5_.at<float>(y, x), n15 = count15_.at<float>(y, x);
   const float mean5 = sum5_.at<float>(y, x) / n5;
   const float mean15 = sum15_.at<float>(y, x) / n15;
-  out[3] = std::abs(d - mean5);
-  out[4] = std::sqrt(std::max(0.0f, sq5_.at<float>(y, x) / n5 - mean5 * mean5));
-  out[5] = std::sqrt(std::max(0.0f, sq15_.at<float>(y, x) / n15 - mean15 * mean15));
-  out[6] = invalid_distance_.at<float>(y, x);
-  out[7] = std::min({static_cast<float>(x) - d, static_cast<float>(width - 1 - x),
+  out[1] = std::abs(d - mean5);
+  out[2] = std::sqrt(std::max(0.0f, sq5_.at<float>(y, x) / n5 - mean5 * mean5));
+  out[3] = std::sqrt(std::max(0.0f, sq15_.at<float>(y, x) / n15 - mean15 * mean15));
+  out[4] = std::min({static_cast<float>(x) - d, static_cast<float>(width - 1 - x),
                      static_cast<float>(y), static_cast<float>(height - 1 - y)});
-  out[8] = static_cast<float>((d - min_disparity_) / num_disparities_);
-  out[9] = texture_.at<float>(y, x);
+  out[5] = static_cast<float>((d - min_disparity_) / num_disparities_);
+  out[6] = texture_.at<float>(y, x);
+  out[7] = distinctiveness_.at<float>(y, x);
   const float match = match_error_.at<float>(y, x) / n5;
-  out[10] = match;
-  out[11] = zero_error_.at<float>(y, x) - match;
+  out[8] = match;
+  out[9] = zero_error_.at<float>(y, x) - match;
   if (inputs_ == FeatureInputs::kDisparityAndCosts) {
     const float m = margin_.at<float>(y, x);
-    out[12] = std::isfinite(m) ? m : 3.0f;
-    out[13] = static_cast<float>(best_cost_.at<int>(y, x) / block_area_);
+    out[10] = std::isfinite(m) ? m : 3.0f;
+    out[11] = static_cast<float>(best_cost_.at<int>(y, x) / block_area_);
   }
 }
 

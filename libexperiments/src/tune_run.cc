@@ -136,6 +136,23 @@ std::unique_ptr<PlantJournal> OpenJournal(const TuneOptions& options, const Tune
   return journal;
 }
 
+// When no evaluated point costs less than the start (the parameters before tuning), the start is
+// the result: a GT-free objective that cannot tell two points apart is no reason to move. True
+// when the start was kept; false when a point beat it or the controller never evaluated it.
+bool KeepStartUnlessBeaten(const MatcherPlant& plant, Summary* summary) {
+  const std::vector<double> start = plant.DefaultPoint();
+  for (const Evaluation& e : plant.trace()) {
+    if (e.x != start) continue;
+    if (summary->best_cost < e.cost.value) return false;
+    summary->best_x = e.x;
+    summary->best_cost = e.cost.value;
+    summary->best_metrics = e.metrics;
+    summary->best_parameters = plant.ToParameters(e.x);
+    return true;
+  }
+  return false;
+}
+
 Summary Minimize(TunePlan& plan, const TuneOptions& options, PlantJournal* journal,
                  std::ostream* log) {
   MatcherPlant& plant = *plan.loop.plant;
@@ -418,6 +435,7 @@ TuneOutcome RunTune(TuneOptions options, std::ostream* log) {
   TuneOutcome outcome;
   outcome.summary = Minimize(plan, options, journal.get(), log);
   const MatcherPlant& plant = *plan.loop.plant;
+  outcome.kept_start = KeepStartUnlessBeaten(plant, &outcome.summary);
   if (options.keep_trace) outcome.trace = plant.trace();
   if (!options.out.empty()) {
     const ParameterSet best = plant.ToParameters(outcome.summary.best_x);
@@ -427,12 +445,17 @@ TuneOutcome RunTune(TuneOptions options, std::ostream* log) {
     WriteExports(options, plan, best, outcome.summary.best_cost, &outcome.written);
   }
   outcome.result = ResultJson(options, plan, outcome.summary, outcome.written);
+  outcome.result["kept_start"] = outcome.kept_start;
   if (!options.out.empty()) {
     // Last, so that a folder with result.json holds a finished run.
     WriteTextAtomically(options.out / "result.json", DumpJson(outcome.result));
     outcome.written.push_back("result.json");
   }
   if (log) PrintOutcome(plan, outcome, options.out, *log);
+  if (log && outcome.kept_start) {
+    *log << "kept:       the start parameters: no evaluated point has a lower cost than the start "
+            "(" << FormatShort(outcome.summary.best_cost) << ")\n";
+  }
   return outcome;
 }
 

@@ -13,7 +13,7 @@ class Observation;
 
 // The version of the feature definitions below. A model records the version it was trained on,
 // and a model of another version is refused: retrain it (experiments/confidence/train).
-inline constexpr int kConfidenceFeatureVersion = 1;
+inline constexpr int kConfidenceFeatureVersion = 2;
 
 // Which inputs a feature needs: every matcher's disparity maps and images, or the matching costs
 // that only matchers which keep them expose (fast-bm: Disparity::best_cost and
@@ -36,8 +36,8 @@ inline constexpr int kFeatureBins = 32;
 std::vector<FeatureDefinition> ConfidenceFeatureDefinitions(FeatureInputs inputs);
 std::vector<std::string> ConfidenceFeatureNames(FeatureInputs inputs);
 
-// The shared maps behind the features of one observation, computed once (box filters, a distance
-// transform, the right view's match). Values() then gives one valid pixel's features. Needs an
+// The shared maps behind the features of one observation, computed once (box filters, the right
+// view's match). Values() then gives one valid pixel's features. Needs an
 // observation with a MatchSource (the left-right difference runs the matcher on the mirrored
 // pair, Observation::RightDisparity) and, for kDisparityAndCosts, a disparity with best_cost and
 // uniqueness_margin; throws InvalidArgument saying which is missing.
@@ -67,8 +67,8 @@ class ConfidenceFeatures {
   cv::Mat count5_, count15_;  // CV_32FC1: valid pixels in the 5x5 / 15x15 window.
   cv::Mat sum5_, sum15_;      // CV_32FC1: sum of valid disparities in the window.
   cv::Mat sq5_, sq15_;        // CV_32FC1: sum of squared valid disparities in the window.
-  cv::Mat invalid_distance_;  // CV_32FC1: L1 distance to the nearest invalid pixel [px].
   cv::Mat texture_;           // CV_32FC1: mean |dI/dx| of the left view in 9x9 [grey/px].
+  cv::Mat distinctiveness_;   // CV_32FC1: least 7x7 self-difference along the row [grey].
   cv::Mat match_error_;       // CV_32FC1: mean |I_L - I_R(x - d)| over valid 5x5 [grey].
   cv::Mat zero_error_;        // CV_32FC1: mean |I_L - I_R| (d = 0) in 5x5 [grey].
   cv::Mat best_cost_;         // CV_32SC1: the matcher's best SAD (costs only).

@@ -46,6 +46,10 @@ struct TuneOutcome {
   std::vector<std::string> written;  // Files written into `out`, in order.
   std::vector<Evaluation> trace;     // With TuneOptions::keep_trace.
   Summary summary;                   // The controller's.
+  // No evaluated point had a lower cost than the start point (the matcher's parameters before
+  // tuning): the start is kept as the best, and the report says so, instead of a point that is
+  // only as good by the objective.
+  bool kept_start = false;
 };
 
 // Runs the tune. Throws UsageError for invalid options, NotFound / InvalidArgument / IoError for
