@@ -29,6 +29,8 @@
 #include "matchers/fast_bm_cache.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/confidence_model.h"
+#include "stereoloop/observation.h"
 #include "stereoloop/scene.h"
 
 namespace stereoloop {
@@ -128,6 +130,41 @@ void Register(const BenchScene& s, int threads) {
                                  WithThreads(threads, [&] {
                                    for (auto _ : st)
                                      benchmark::DoNotOptimize(bm->Compute(pair, base));
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  // The learned confidence of OpenCV's default BM map (the budget: at most 0.5 of the
+  // OpenCvBm row): features and model from the left and right maps (the right view's run is
+  // made once, outside the loop), and the same with the right view's run, what a loop pays.
+  benchmark::RegisterBenchmark(("ConfidenceFromMaps" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                 const Observation o(pair, bm->Compute(pair, base), std::nullopt,
+                                                     MatchSource{bm.get(), base});
+                                 o.RightDisparity();
+                                 const auto model = FindConfidenceModel("bm", FeatureInputs::kDisparity);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const ConfidenceFeatures f(o, FeatureInputs::kDisparity);
+                                     benchmark::DoNotOptimize(model->Predict(f));
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  benchmark::RegisterBenchmark(("ConfidenceWithRightRun" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                 const Disparity left = bm->Compute(pair, base);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const Observation o(pair, left, std::nullopt,
+                                                         MatchSource{bm.get(), base});
+                                     benchmark::DoNotOptimize(o.Confidence());
+                                   }
                                  });
                                })
       ->Unit(benchmark::kMillisecond)

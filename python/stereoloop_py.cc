@@ -228,6 +228,32 @@ py::array_t<float> Match(const py::array& left, const py::array& right, const st
   return DisparityArray(d);
 }
 
+// The learned confidence of a matcher's map on a pair: {"disparity": HxW float32 (NaN = none),
+// "confidence": HxW float32 P(|d - gt| <= 2 px) (0 where there is no disparity), "model": the
+// model file's name}. The same Observation::Confidence() that `match` writes as confidence.png.
+py::dict Confidence(const py::array& left, const py::array& right, const std::string& name,
+                    const py::kwargs& params) {
+  LoadDefaultPluginModules();
+  auto matcher = MatcherRegistry::Instance().Create(name);
+  const ParameterSet values = matcher->Spec().Complete(ParametersFromDict(matcher->Spec(), params));
+  StereoPair pair;
+  pair.name = "numpy";
+  pair.left = Grey(MatFromArray(left, "left"));
+  pair.right = Grey(MatFromArray(right, "right"));
+  pair.Validate();
+  std::optional<Observation> observation;
+  ConfidenceMap confidence;
+  {
+    py::gil_scoped_release release;
+    observation.emplace(pair, matcher->Compute(pair, values), std::nullopt,
+                        MatchSource{matcher.get(), values});
+    confidence = observation->Confidence();
+  }
+  return py::dict("disparity"_a = DisparityArray(observation->disparity()),
+                  "confidence"_a = FloatArray(confidence.probability),
+                  "model"_a = confidence.model);
+}
+
 py::dict Evaluate(const py::array& disparity, const py::object& scene,
                   const std::optional<std::vector<std::string>>& metrics,
                   const py::object& horopter) {
@@ -580,6 +606,10 @@ PYBIND11_MODULE(stereoloop, m) {
   m.def("match", &Match, "left"_a, "right"_a, "matcher"_a = "opencv-bm",
         "Runs a matcher; keyword arguments are its parameters (numbers or choice labels). Returns "
         "float32 HxW disparity [px], NaN where there is none.");
+  m.def("confidence", &Confidence, "left"_a, "right"_a, "matcher"_a = "opencv-bm",
+        "Runs a matcher and its learned confidence; keyword arguments are its parameters. "
+        "Returns {'disparity': float32 HxW (NaN = none), 'confidence': float32 HxW "
+        "P(|d - gt| <= 2 px), 0 where there is no disparity, 'model': the model file}.");
   m.def("evaluate", &Evaluate, "disparity"_a, "scene"_a, "metrics"_a = py::none(),
         "horopter"_a = py::none(),
         "Metrics of a disparity (float32, NaN = none) on a scene (Scene or spec): "
@@ -592,7 +622,7 @@ PYBIND11_MODULE(stereoloop, m) {
         "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(), "preset"_a = "",
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune' does, with "
         "the same defaults: with no preset, actuators, objective or controller the matcher's "
-        "recommended preset (bm-recommended for opencv-bm and fast-bm), else the built-in "
+        "recommended preset (bm-expected-error for opencv-bm and fast-bm, sgbm-expected-error for opencv-sgbm), else the built-in "
         "loop (es on uniquenessRatio, p8-entropy). actuators: {name: (lo, hi) or None} or "
         "['name=lo:hi']. Returns the content of result.json as a dict, plus 'trace' (one "
         "entry per plant call).");

@@ -283,27 +283,27 @@ TEST(TuneCliTest, ExplicitObjectiveAndPreset) {
 }
 
 // With no --preset, --objective, --controller or --actuator, tune uses the matcher's
-// recommended preset (the objective study's): for both block matchers, with its fixed
-// speckleRange under the user's --set; any loop flag, or a matcher without a recommendation,
-// gives the built-in defaults.
+// recommended preset (Study 6's): for both block matchers, with its fixed speckleRange under the
+// user's --set, and for SGBM; any loop flag, or a matcher without a recommendation, gives the
+// built-in defaults.
 TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   for (const char* matcher : {"opencv-bm", "fast-bm"}) {
     const fs::path out = MakeTempDir("tune-recommended");
     const CommandResult r = Tune(
         std::string("--matcher ") + matcher + " --set numDisparities=32 --budget 8 --no-plot", out);
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    EXPECT_THAT(r.output, HasSubstr("preset:     bm-recommended (recommended for"));
+    EXPECT_THAT(r.output, HasSubstr("preset:     bm-expected-error (recommended for"));
     const auto j = ReadJson(out / "result.json");
     EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX") << matcher;
-    EXPECT_EQ(j["objective"], "density+2*lr-consistency+2*outlier-fraction");
-    EXPECT_EQ(j["objective_source"], "preset bm-recommended");
+    EXPECT_EQ(j["objective"], "predicted-bad-2+8*predicted-err-2");
+    EXPECT_EQ(j["objective_source"], "preset bm-expected-error");
     std::vector<std::string> names;
     for (const auto& a : j["actuators"]) names.push_back(a["name"].get<std::string>());
     EXPECT_EQ(names, (std::vector<std::string>{"uniquenessRatio", "blockSize", "textureThreshold",
                                                "speckleWindowSize"}));
     EXPECT_EQ(j["actuators"][0]["hi"], 50);
     EXPECT_EQ(j["best"]["speckleRange"], 4);  // The preset's fixed value.
-    EXPECT_TRUE(j["metrics"]["lr-consistency"].is_number());
+    EXPECT_TRUE(j["metrics"]["predicted-bad-2"].is_number());
     EXPECT_LE(j["evaluations"].get<int>(), 8);
   }
 
@@ -324,13 +324,15 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   EXPECT_EQ(j["actuators"].size(), 1u);
   EXPECT_EQ(j["best"]["speckleRange"], 0);  // OpenCV's default: no preset applied.
 
-  // No study behind SGBM: the built-in defaults.
+  // SGBM's preset starts from OpenCV's sample parameters, under the user's --set.
   out = MakeTempDir("tune-recommended-sgbm");
-  r = Tune(std::string(kSgbm) + " --budget 4 --no-plot", out);
+  r = Tune("--matcher opencv-sgbm --set numDisparities=32 --budget 4 --no-plot", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   j = ReadJson(out / "result.json");
-  EXPECT_EQ(j["controller"], "es");
-  EXPECT_EQ(j["objective"], "p8-entropy");
+  EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX");
+  EXPECT_EQ(j["objective_source"], "preset sgbm-expected-error");
+  EXPECT_EQ(j["start_actuators"]["P2"], 800);
+  EXPECT_EQ(j["best"]["blockSize"].get<int>() % 2, 1);
 }
 
 TEST(TuneCliTest, PluginsListsControllersWithOptions) {

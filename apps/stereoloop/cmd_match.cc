@@ -93,6 +93,10 @@ int RunMatch(int argc, char** argv) {
   if (output.cloud_points >= 0) {
     std::cout << "cloud:    " << output.cloud_points << " points\n";
   }
+  if (!output.confidence_model.empty()) {
+    std::cout << "confidence: " << output.confidence_model << " (" << output.confidence_note
+              << ")\n";
+  }
   std::cout << "wrote:    " << out_dir.string() << "/{" << Join(output.written, ",") << "}\n";
   return kExitOk;
 }

@@ -212,7 +212,10 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
                 " ms";
   }
 
-  const Observation observation(pair_, std::move(disparity), horopter_);
+  // With its source, so that metrics which run the matcher again (lr-consistency, the learned
+  // confidence's right-view run) work online as offline.
+  const Observation observation(pair_, std::move(disparity), horopter_,
+                                MatchSource{matcher_.get(), f.parameters});
   if (!measure || !f.skipped.empty()) f.metrics.clear();
   if (measure && f.skipped.empty()) {
     Measure(observation, &f);

@@ -26,17 +26,20 @@ LoopSpec BmSpec() {
 TEST(PresetTest, BuiltInsAreSortedAndFoundByName) {
   std::vector<std::string> names;
   for (const auto& p : Presets()) names.push_back(p.name);
-  EXPECT_THAT(names, ElementsAre("bm-recommended", "p8-voxels", "paper"));
+  EXPECT_THAT(names, ElementsAre("bm-expected-error", "bm-recommended", "p8-voxels", "paper",
+                                 "sgbm-expected-error"));
   EXPECT_EQ(FindPreset("paper").controller, "es");
   EXPECT_THAT([] { FindPreset("nosuch"); },
-              ::testing::ThrowsMessage<NotFound>(HasSubstr("known: bm-recommended, p8-voxels")));
+              ::testing::ThrowsMessage<NotFound>(HasSubstr("known: bm-expected-error, bm-recommended, p8-voxels")));
 }
 
 TEST(PresetTest, RecommendedOnlyWhereAStudyBacksOne) {
   Preset p;
   ASSERT_TRUE(RecommendedPreset("fast-bm", &p));
-  EXPECT_EQ(p.name, "bm-recommended");
-  EXPECT_FALSE(RecommendedPreset("opencv-sgbm", &p));
+  EXPECT_EQ(p.name, "bm-expected-error");
+  ASSERT_TRUE(RecommendedPreset("opencv-sgbm", &p));
+  EXPECT_EQ(p.name, "sgbm-expected-error");
+  EXPECT_FALSE(RecommendedPreset("some-plugin-matcher", &p));
 }
 
 TEST(PresetTest, AddedPresetsAreFoundAndDuplicatesRefused) {
@@ -78,7 +81,7 @@ TEST(LoopSpecTest, OfflineWithNoLoopPartChosenTakesTheRecommendedPreset) {
   bool recommended = false;
   ASSERT_TRUE(ResolvePreset(&spec, LoopMode::kOffline, &preset, &recommended));
   EXPECT_TRUE(recommended);
-  EXPECT_EQ(spec.preset, "bm-recommended");
+  EXPECT_EQ(spec.preset, "bm-expected-error");
   // Online (track, AdaptiveMatcher) keeps the built-in loop.
   LoopSpec online = BmSpec();
   EXPECT_FALSE(ResolvePreset(&online, LoopMode::kOnline, &preset));
@@ -159,7 +162,7 @@ TEST(BuildLoopTest, TheRecommendedPresetFixesItsParameters) {
   const StereoPair pair = LoadScene("synthetic:width=160,height=120");
   Preset preset;
   Loop loop = BuildLoop(BmSpec(), LoopMode::kOffline, pair, &preset);
-  EXPECT_EQ(preset.name, "bm-recommended");
+  EXPECT_EQ(preset.name, "bm-expected-error");
   EXPECT_EQ(loop.controller_name, "nlopt:LN_SBPLX");
   EXPECT_EQ(loop.actuators.size(), 4u);
   EXPECT_EQ(loop.plant->ToParameters(loop.plant->DefaultPoint()).at("speckleRange"), 4);

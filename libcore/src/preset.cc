@@ -11,7 +11,7 @@ namespace stereoloop {
 namespace {
 
 std::vector<Preset> BuiltInPresets() {
-  return {
+  std::vector<Preset> presets = {
       {"bm-recommended",
        "the objective study's GT-free loop for block matching (docs/results.md): nlopt:LN_SBPLX "
        "on uniquenessRatio 0..50, blockSize 7..35, textureThreshold 0..20 and speckleWindowSize "
@@ -75,6 +75,9 @@ std::vector<Preset> BuiltInPresets() {
        {},
        {}},
   };
+  std::sort(presets.begin(), presets.end(),
+            [](const Preset& a, const Preset& b) { return a.name < b.name; });
+  return presets;
 }
 
 struct PresetTable {

@@ -6,6 +6,7 @@
 
 #include "stereoloop/experiments/json_output.h"
 #include "stereoloop/io.h"
+#include "stereoloop/confidence_model.h"
 #include "stereoloop/observation.h"
 
 namespace fs = std::filesystem;
@@ -63,6 +64,21 @@ MatchOutput RunAndWriteMatch(const Scene& scene, Matcher& matcher, const std::st
   // The paper's depth segmentation I_th (Fig. 6): 255 where a valid disparity lies in the
   // horopter (every valid pixel when there is none).
   WriteImageAtomically(path("segmentation.png"), observation.HoropterMask());
+  // The learned confidence, 8-bit: 255 * P(|d - gt| <= 2 px), 0 where invalid.
+  std::string why;
+  if (ConfidenceApplicable(observation, &why)) {
+    const ConfidenceMap& confidence = observation.Confidence();
+    cv::Mat png;
+    confidence.probability.convertTo(png, CV_8U, 255.0);
+    WriteImageAtomically(path("confidence.png"), png);
+    output.confidence_model = confidence.model;
+    output.confidence_note =
+        confidence.inputs == FeatureInputs::kDisparityAndCosts
+            ? "disparity and matching-cost features"
+            : (disparity.best_cost.empty()
+                   ? "disparity-only features: " + matcher_name + " exposes no matching costs"
+                   : std::string("disparity-only features: no cost model for this family"));
+  }
   if (observation.has_camera()) {
     output.cloud_points = WritePly(path("cloud.ply"), observation, scene.horopter_from_flags);
   } else {
@@ -83,6 +99,12 @@ MatchOutput RunAndWriteMatch(const Scene& scene, Matcher& matcher, const std::st
       {"valid_pixels", output.valid_pixels},
   };
   if (output.cloud_points >= 0) result["cloud_points"] = output.cloud_points;
+  // Which model the confidence metrics used: the disparity-only one for a matcher that exposes no
+  // costs, the cost model for fast-bm.
+  if (!output.confidence_model.empty()) {
+    result["confidence_model"] = {{"file", output.confidence_model},
+                                  {"note", output.confidence_note}};
+  }
   WriteTextAtomically(path("metrics.json"), DumpJson(result));
   return output;
 }

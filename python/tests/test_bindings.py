@@ -38,6 +38,22 @@ def test_match_returns_float32_with_nan_where_invalid(scene):
     assert np.median(np.abs(d[both] - gt[both])) < 1.0
 
 
+def test_confidence_is_a_probability_map_that_knows_right_from_wrong(scene):
+    for matcher, model in (("opencv-bm", "confidence-bm.yml"), ("fast-bm", "confidence-bm-costs.yml")):
+        r = stereoloop.confidence(scene.left, scene.right, matcher, numDisparities=48,
+                                  blockSize=7, uniquenessRatio=0)
+        d, p = r["disparity"], r["confidence"]
+        assert r["model"] == model
+        assert p.dtype == np.float32 and p.shape == scene.shape
+        assert (p >= 0).all() and (p <= 1).all()
+        assert (p[np.isnan(d)] == 0).all()
+        # Judged against the scene's ground truth, which the model never saw.
+        gt = scene.ground_truth
+        both = np.isfinite(d) & np.isfinite(gt)
+        right = np.abs(d - gt) <= 2
+        assert p[both & right].mean() > p[both & ~right].mean() + 0.1
+
+
 def test_match_takes_colour_and_non_contiguous_views(scene):
     grey = stereoloop.match(scene.left, scene.right, numDisparities=32)
     bgr_l = np.repeat(scene.left[:, :, None], 3, axis=2)

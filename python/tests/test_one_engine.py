@@ -41,7 +41,7 @@ def test_tune_with_no_loop_arguments_is_the_cli_tune(tmp_path):
                                   parameters={"numDisparities": 80})
     # The recommended preset of opencv-bm, as the CLI chose it.
     assert from_python["controller"] == from_cli["controller"] == "nlopt:LN_SBPLX"
-    assert from_python["objective_source"] == "preset bm-recommended"
+    assert from_python["objective_source"] == "preset bm-expected-error"
     assert from_python["best"] == from_cli["best"]
     assert from_python["cost"] == from_cli["cost"]
     for key in from_cli:
@@ -52,8 +52,8 @@ def test_tune_with_no_loop_arguments_is_the_cli_tune(tmp_path):
 
 def test_presets_are_the_clis(tmp_path):
     presets = stereoloop.presets()
-    assert {"paper", "p8-voxels", "bm-recommended"} <= set(presets)
-    assert presets["bm-recommended"]["recommended_for"] == ["opencv-bm", "fast-bm"]
+    assert {"paper", "p8-voxels", "bm-recommended", "bm-expected-error"} <= set(presets)
+    assert presets["bm-expected-error"]["recommended_for"] == ["opencv-bm", "fast-bm"]
     assert presets["paper"]["controller"] == "es"
     # What the CLI prints for --preset paper is the registry's entry.
     r = cli("tune", "--preset", "paper", "--scene", "synthetic:width=96,height=72",

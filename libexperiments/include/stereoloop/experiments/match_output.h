@@ -22,11 +22,16 @@ struct MatchOutput {
   // The metrics' values, in the order asked for.
   std::vector<std::pair<const SelectedMetric*, MetricValue>> values;
   std::vector<std::string> written;  // File names written into the folder, in order.
+  // The learned confidence (confidence.png, the confidence metrics): the model file used and
+  // what it says about it ("disparity only: ..." for a matcher without costs); empty when the
+  // matcher has no confidence family.
+  std::string confidence_model;
+  std::string confidence_note;
 };
 
 // Runs `matcher` once with `parameters` (complete, valid for the pair) and writes into `out_dir`
 // (which must exist): disparity.pfm, disparity.png, disparity_color.png, segmentation.png,
-// cloud.ply (only with a camera model; a note on stderr otherwise) and metrics.json.
+// confidence.png (when the matcher has a confidence model), cloud.ply (only with a camera model; a note on stderr otherwise) and metrics.json.
 MatchOutput RunAndWriteMatch(const Scene& scene, Matcher& matcher, const std::string& matcher_name,
                              const ParameterSet& parameters,
                              const std::vector<SelectedMetric>& metrics,
