@@ -622,7 +622,7 @@ PYBIND11_MODULE(stereoloop, m) {
         "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(), "preset"_a = "",
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune' does, with "
         "the same defaults: with no preset, actuators, objective or controller the matcher's "
-        "recommended preset (bm-expected-error for opencv-bm and fast-bm, sgbm-expected-error for opencv-sgbm), else the built-in "
+        "recommended preset (bm-expected-error for opencv-bm and fast-bm), else the built-in "
         "loop (es on uniquenessRatio, p8-entropy). actuators: {name: (lo, hi) or None} or "
         "['name=lo:hi']. Returns the content of result.json as a dict, plus 'trace' (one "
         "entry per plant call).");

@@ -172,11 +172,14 @@ TEST(CliMatchTest, WritesEveryFileWithSaneMetrics) {
   EXPECT_THAT(r.output, HasSubstr("horopter: "));
   EXPECT_THAT(r.output, HasSubstr("scene default"));
   for (const char* f : {"disparity.pfm", "disparity.png", "disparity_color.png",
-                        "segmentation.png", "cloud.ply", "metrics.json"}) {
+                        "segmentation.png", "confidence.png", "cloud.ply", "metrics.json"}) {
     EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   }
   // Nothing else, in particular no temporary left by the atomic writes.
-  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 6);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 7);
+  // opencv-bm exposes no costs: the report names the disparity-only model.
+  EXPECT_THAT(r.output, HasSubstr("confidence: confidence-bm.yml (disparity-only features: "
+                                  "opencv-bm exposes no matching costs)"));
   // The segmentation is binary and has the image's size.
   const cv::Mat seg = cv::imread((out / "segmentation.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(seg.type(), CV_8UC1);

@@ -284,8 +284,8 @@ TEST(TuneCliTest, ExplicitObjectiveAndPreset) {
 
 // With no --preset, --objective, --controller or --actuator, tune uses the matcher's
 // recommended preset (Study 6's): for both block matchers, with its fixed speckleRange under the
-// user's --set, and for SGBM; any loop flag, or a matcher without a recommendation, gives the
-// built-in defaults.
+// user's --set; any loop flag, or a matcher without a recommendation (SGBM), gives the built-in
+// defaults.
 TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   for (const char* matcher : {"opencv-bm", "fast-bm"}) {
     const fs::path out = MakeTempDir("tune-recommended");
@@ -295,7 +295,11 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
     EXPECT_THAT(r.output, HasSubstr("preset:     bm-expected-error (recommended for"));
     const auto j = ReadJson(out / "result.json");
     EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX") << matcher;
-    EXPECT_EQ(j["objective"], "predicted-bad-2+8*predicted-err-2");
+    EXPECT_EQ(j["objective"], "predicted-bad-2");
+    // The constraint relative to the start, resolved from its measurement before the search.
+    ASSERT_EQ(j["constraints"].size(), 1u);
+    EXPECT_THAT(j["constraints"][0].get<std::string>(), HasSubstr("predicted-err-2<="));
+    EXPECT_THAT(j["constraints"][0].get<std::string>(), ::testing::Not(HasSubstr("start")));
     EXPECT_EQ(j["objective_source"], "preset bm-expected-error");
     std::vector<std::string> names;
     for (const auto& a : j["actuators"]) names.push_back(a["name"].get<std::string>());
@@ -324,15 +328,22 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   EXPECT_EQ(j["actuators"].size(), 1u);
   EXPECT_EQ(j["best"]["speckleRange"], 0);  // OpenCV's default: no preset applied.
 
-  // SGBM's preset starts from OpenCV's sample parameters, under the user's --set.
+  // No preset won for SGBM (Study 6): the built-in defaults.
   out = MakeTempDir("tune-recommended-sgbm");
-  r = Tune("--matcher opencv-sgbm --set numDisparities=32 --budget 4 --no-plot", out);
+  r = Tune(std::string(kSgbm) + " --budget 4 --no-plot", out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  j = ReadJson(out / "result.json");
+  EXPECT_EQ(j["controller"], "es");
+  EXPECT_EQ(j["objective"], "p8-entropy");
+
+  // SGBM's preset, by name, starts from OpenCV's sample parameters.
+  out = MakeTempDir("tune-preset-sgbm");
+  r = Tune("--matcher opencv-sgbm --set numDisparities=32 --preset sgbm-expected-error "
+           "--budget 4 --no-plot", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   j = ReadJson(out / "result.json");
   EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX");
-  EXPECT_EQ(j["objective_source"], "preset sgbm-expected-error");
   EXPECT_EQ(j["start_actuators"]["P2"], 800);
-  EXPECT_EQ(j["best"]["blockSize"].get<int>() % 2, 1);
 }
 
 TEST(TuneCliTest, PluginsListsControllersWithOptions) {

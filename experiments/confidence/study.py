@@ -13,8 +13,9 @@ Usage: experiments/confidence/study.py [--out DIR] [--family bm|sgbm ...] [--qui
 3. Picks. Each candidate objective picks its minimum of the grid; a pick *dominates* the baseline
    when its gt-density is not lower and its gt-err-2 at most 0.25 points higher. The constrained
    oracle is the least gt-bad-2 among the grid points that dominate the baseline.
-4. Closed loop (unless --no-tune): `stereoloop tune` with no loop flags (each matcher's default
-   preset) on every scene, judged the same way.
+4. Closed loop (unless --no-tune): `stereoloop tune --preset` with the family's expected-error
+   preset (bm-expected-error, tune's default for BM; sgbm-expected-error) on every scene, judged
+   the same way.
 
 The split (scenes.py) was fixed before any result: FIT and CALIBRATION trained the model, TEST
 judges it. Writes OUT/report.md and OUT/study.json; prints the report.
@@ -46,6 +47,7 @@ FAMILIES = {
         "quick_grid": ["uniquenessRatio=0:45:15", "blockSize=9:21:6",
                        "textureThreshold=0:20:10", "speckleWindowSize=0:100:100"],
         "fixed": {"speckleRange": 4},
+        "preset": "bm-expected-error",
         "baselines": {"opencv-default": {}},
     },
     "sgbm": {
@@ -54,6 +56,7 @@ FAMILIES = {
         "grid": ["blockSize=3:9:2", "P1=200:800:600", "P2=800:3200:2400",
                  "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
         "scenes": TEST,  # SGBM runs 10-50x longer than BM: the test scenes only.
+        "preset": "sgbm-expected-error",
         "budget": 60,
         "quick_grid": ["blockSize=3:7:4", "P1=50:800:750", "P2=800:3200:2400",
                        "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
@@ -127,7 +130,8 @@ def tune(scene, family, out):
     path = os.path.join(out, "result.json")
     if not os.path.exists(path):
         budget = FAMILIES[family].get("budget")
-        run([BIN, "tune"] + scene_args(scene, family) + ["--seed", "1", "--no-plot", "--out", out] +
+        run([BIN, "tune"] + scene_args(scene, family) +
+            ["--preset", FAMILIES[family]["preset"], "--seed", "1", "--no-plot", "--out", out] +
             (["--budget", str(budget)] if budget else []))
     with open(path) as f:
         return json.load(f)
@@ -258,7 +262,7 @@ def report(family, res, lines):
     first = next(iter(fam["baselines"]))
     labels = list(next(iter(res.values()))["picks"])
     if "tune" in next(iter(res.values())):
-        labels.append("tune (default loop)")
+        labels.append(f"tune --preset {fam['preset']}" + (f" --budget {fam['budget']}" if fam.get("budget") else ""))
     lines.append(f"| objective (grid pick) | test: dominates {first} | test: mean gt-bad-2 | "
                  "test: mean gt-err-2 | test: mean gt-density |")
     lines.append("|---|---|---|---|---|")

@@ -54,6 +54,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   objective_ = default_objective_ ? Objective::Parse(kDefaultObjectiveMetric, request.constraints)
                                   : std::move(*request.objective);
   if (request.penalty_weight) objective_.set_penalty_weight(*request.penalty_weight);
+  initial_objective_ = objective_;
   controller_name_ = request.controller_name;
   controller_ = std::move(request.controller);
 
@@ -111,6 +112,8 @@ void AdaptiveMatcher::Start() {
   if (default_objective_) {
     objective_ = Objective::Parse(kDefaultObjectiveMetric, config_.constraints);
     if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
+  } else {
+    objective_ = initial_objective_;  // Relative constraints are measured again.
   }
   frame_ = AdaptiveFrame();
   stats_ = AdaptiveStats();
@@ -229,6 +232,10 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
           objective_ = Objective::Parse(kDefaultObjectiveMetric, constraints);
           if (config_.penalty_weight) objective_.set_penalty_weight(*config_.penalty_weight);
         }
+      }
+      // Bounds relative to the start ("predicted-err-2<=start") come from the first frame.
+      if (stats_.frames == 0 && objective_.HasRelativeConstraints()) {
+        objective_.ResolveRelativeConstraints(f.metrics, nullptr);
       }
       Objective::Cost cost;
       if (rule_broken) {

@@ -1,11 +1,13 @@
 #include "stereoloop/loop.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
 #include "stereoloop/error.h"
 #include "stereoloop/metric_selection.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/text.h"
 
 namespace stereoloop {
 
@@ -293,6 +295,28 @@ Loop BuildLoop(LoopRequest request, const StereoPair& pair, const std::optional<
     }
     loop.objective = Objective::Parse(kDefaultObjectiveMetric, constraints);
     if (request.penalty_weight) loop.objective.set_penalty_weight(*request.penalty_weight);
+    loop.plant = make_plant();
+  }
+  if (loop.objective.HasRelativeConstraints()) {
+    // Bounds relative to the start ("predicted-err-2<=start"): one measurement of their metrics
+    // at the start point, outside the budget, on a plant of its own, as for the voxel count.
+    std::vector<std::string> names;
+    for (const auto& c : loop.objective.constraints()) {
+      if (c.relative_to_start && std::find(names.begin(), names.end(), c.metric) == names.end()) {
+        names.push_back(c.metric);
+      }
+    }
+    MatcherPlant::Options probe_options;
+    probe_options.budget.max_evaluations = 1;
+    probe_options.horopter = horopter;
+    MatcherPlant probe(pair, matcher.Clone(), parameters, loop.actuators,
+                       Objective::Parse(Join(names, "+")), probe_options);
+    const Evaluation start = probe.Evaluate(probe.DefaultPoint());
+    std::vector<std::string> notes;
+    loop.objective.ResolveRelativeConstraints(start.metrics, &notes);
+    for (const auto& n : notes) {
+      loop.objective_note += (loop.objective_note.empty() ? "" : "; ") + n;
+    }
     loop.plant = make_plant();
   }
   return loop;

@@ -37,8 +37,7 @@ TEST(PresetTest, RecommendedOnlyWhereAStudyBacksOne) {
   Preset p;
   ASSERT_TRUE(RecommendedPreset("fast-bm", &p));
   EXPECT_EQ(p.name, "bm-expected-error");
-  ASSERT_TRUE(RecommendedPreset("opencv-sgbm", &p));
-  EXPECT_EQ(p.name, "sgbm-expected-error");
+  EXPECT_FALSE(RecommendedPreset("opencv-sgbm", &p));  // Study 6: no better than the defaults.
   EXPECT_FALSE(RecommendedPreset("some-plugin-matcher", &p));
 }
 

@@ -59,14 +59,47 @@ Constraint Constraint::Parse(const std::string& text) {
                           "voxel-count>=20000");
   }
   c.metric = Trim(text.substr(0, at));
-  const std::string bound = Trim(text.substr(at + 2));
-  const auto value = ParseNumber(bound);
-  if (!value) {
-    throw InvalidArgument(context + ": '" + bound + "' is not a number (expected "
-                          "METRIC>=VALUE or METRIC<=VALUE)");
+  std::string bound = Trim(text.substr(at + 2));
+  const std::size_t start = bound.find("start");
+  if (start != std::string::npos) {
+    // [SCALE*]start[(+|-)OFFSET]
+    c.relative_to_start = true;
+    const std::string before = Trim(bound.substr(0, start));
+    const std::string after = Trim(bound.substr(start + 5));
+    bool ok = true;
+    if (!before.empty()) {
+      const auto scale = before.back() == '*' ? ParseNumber(Trim(before.substr(0, before.size() - 1)))
+                                              : std::nullopt;
+      ok = scale.has_value() && *scale > 0.0;
+      if (ok) c.start_scale = *scale;
+    }
+    if (ok && !after.empty()) {
+      const auto offset = (after[0] == '+' || after[0] == '-') ? ParseNumber(Trim(after.substr(1)))
+                                                              : std::nullopt;
+      ok = offset.has_value();
+      if (ok) c.start_offset = after[0] == '-' ? -*offset : *offset;
+    }
+    if (!ok) {
+      throw InvalidArgument(context + ": '" + bound + "' is not a bound relative to the start "
+                            "(expected start, start+N, start-N, K*start or K*start+N with K > 0)");
+    }
+  } else {
+    const auto value = ParseNumber(bound);
+    if (!value) {
+      throw InvalidArgument(context + ": '" + bound + "' is not a number (expected "
+                            "METRIC>=VALUE, METRIC<=VALUE or a bound relative to the start, "
+                            "e.g. METRIC<=start+0.5)");
+    }
+    c.bound = *value;
   }
-  c.bound = *value;
   RequireMetric(c.metric, context);
+  return c;
+}
+
+Constraint Constraint::ResolveAtStart(double start_value) const {
+  Constraint c = *this;
+  c.relative_to_start = false;
+  c.bound = start_scale * start_value + start_offset;
   return c;
 }
 
@@ -79,7 +112,47 @@ std::optional<Constraint> DefaultVoxelConstraint(const MetricValue& start_voxels
 }
 
 std::string Constraint::ToString() const {
-  return metric + (op == Op::kGreaterEqual ? ">=" : "<=") + FormatNumber(bound);
+  const std::string head = metric + (op == Op::kGreaterEqual ? ">=" : "<=");
+  if (!relative_to_start) return head + FormatNumber(bound);
+  std::string out = head + (start_scale != 1.0 ? FormatNumber(start_scale) + "*" : "") + "start";
+  if (start_offset > 0.0) out += "+" + FormatNumber(start_offset);
+  if (start_offset < 0.0) out += "-" + FormatNumber(-start_offset);
+  return out;
+}
+
+bool Objective::HasRelativeConstraints() const {
+  for (const auto& c : constraints_) {
+    if (c.relative_to_start) return true;
+  }
+  return false;
+}
+
+void Objective::ResolveRelativeConstraints(const std::map<std::string, MetricValue>& start,
+                                           std::vector<std::string>* notes) {
+  std::vector<Constraint> kept;
+  for (const auto& c : constraints_) {
+    if (!c.relative_to_start) {
+      kept.push_back(c);
+      continue;
+    }
+    const auto it = start.find(c.metric);
+    if (it == start.end() || !it->second.defined() || !std::isfinite(it->second.value)) {
+      if (notes) {
+        notes->push_back("constraint " + c.ToString() + " dropped: " + c.metric +
+                         " is undefined at the start point" +
+                         (it != start.end() && !it->second.defined()
+                              ? " (" + it->second.undefined_reason + ")"
+                              : std::string()));
+      }
+      continue;
+    }
+    kept.push_back(c.ResolveAtStart(it->second.value));
+    if (notes) {
+      notes->push_back(kept.back().ToString() + " (" + c.ToString() + ", " + c.metric + " = " +
+                       FormatNumber(it->second.value) + " at the start point before tuning)");
+    }
+  }
+  constraints_ = std::move(kept);
 }
 
 Objective Objective::Parse(const std::string& expression,
@@ -194,6 +267,10 @@ Objective::Cost Objective::Evaluate(const std::map<std::string, MetricValue>& va
   }
   double penalty = 0.0;
   for (const auto& c : constraints_) {
+    if (c.relative_to_start) {
+      throw Error("constraint " + c.ToString() + " is relative to the start point and was not "
+                  "resolved: measure the start first (Objective::ResolveRelativeConstraints)");
+    }
     const MetricValue& v = lookup(c.metric);
     if (!v.defined() || !std::isfinite(v.value)) {
       cost.degenerate = true;

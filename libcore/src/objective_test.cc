@@ -57,6 +57,42 @@ TEST(ObjectiveTest, ConstraintPenaltyAppliesOnlyWhenViolated) {
   EXPECT_FALSE(le.Evaluate(Values({{"density", 50}, {"gt-err-2", 7}}), 100).feasible);
 }
 
+TEST(ObjectiveTest, ConstraintsRelativeToTheStartAreResolvedFromItsMeasurement) {
+  const Constraint c = Constraint::Parse("gt-err-2<=start+0.5");
+  EXPECT_TRUE(c.relative_to_start);
+  EXPECT_EQ(c.ToString(), "gt-err-2<=start+0.5");
+  EXPECT_EQ(Constraint::Parse("voxel-count>=0.5*start").ToString(), "voxel-count>=0.5*start");
+  EXPECT_EQ(Constraint::Parse("gt-err-2<=start-1").start_offset, -1.0);
+  EXPECT_DOUBLE_EQ(Constraint::Parse("voxel-count>=0.5*start+10").ResolveAtStart(100).bound, 60.0);
+  for (const char* bad : {"gt-err-2<=start*2", "gt-err-2<=-1*start", "gt-err-2<=start+x",
+                          "gt-err-2<=2start"}) {
+    EXPECT_THROW(Constraint::Parse(bad), InvalidArgument) << bad;
+  }
+
+  Objective o = Objective::Parse("gt-bad-2", {"gt-err-2<=start", "gt-density>=50"});
+  EXPECT_TRUE(o.HasRelativeConstraints());
+  const std::map<std::string, MetricValue> at = {{"gt-bad-2", MetricValue::Of(10.0)},
+                                                 {"gt-err-2", MetricValue::Of(4.0)},
+                                                 {"gt-density", MetricValue::Of(80.0)}};
+  EXPECT_THROW(o.Evaluate(at, 100.0), Error);  // Unresolved: refused, never silently unbounded.
+  std::vector<std::string> notes;
+  o.ResolveRelativeConstraints({{"gt-err-2", MetricValue::Of(3.0)}}, &notes);
+  EXPECT_FALSE(o.HasRelativeConstraints());
+  ASSERT_EQ(o.constraints().size(), 2u);
+  EXPECT_EQ(o.constraints()[0].ToString(), "gt-err-2<=3");
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("at the start point"), std::string::npos) << notes[0];
+  EXPECT_FALSE(o.Evaluate(at, 100.0).feasible);  // 4 > 3.
+
+  // Undefined at the start: the constraint is dropped, with a note.
+  Objective u = Objective::Parse("gt-bad-2", {"gt-err-2<=start"});
+  notes.clear();
+  u.ResolveRelativeConstraints({{"gt-err-2", MetricValue::Undefined("no estimate")}}, &notes);
+  EXPECT_TRUE(u.constraints().empty());
+  ASSERT_EQ(notes.size(), 1u);
+  EXPECT_NE(notes[0].find("dropped"), std::string::npos);
+}
+
 TEST(ObjectiveTest, DegenerateInputsGetTheFixedBadCost) {
   const Objective o = Objective::Parse("p8-entropy");
   std::map<std::string, MetricValue> empty{{"p8-entropy", MetricValue::Undefined("nothing")}};

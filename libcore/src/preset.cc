@@ -28,12 +28,12 @@ std::vector<Preset> BuiltInPresets() {
       {"bm-expected-error",
        "Study 6's loop for block matching (docs/results.md): nlopt:LN_SBPLX on "
        "uniquenessRatio 0..50, blockSize 7..35, textureThreshold 0..20 and speckleWindowSize "
-       "0..200 (speckleRange 4), minimising the learned confidence's expected errors, "
-       "predicted-bad-2 + 8 x predicted-err-2",
+       "0..200 (speckleRange 4), minimising the learned confidence's predicted-bad-2 subject to "
+       "predicted-err-2 no higher than at the start",
        {"uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
         "speckleWindowSize=0:200"},
-       "predicted-bad-2+8*predicted-err-2",
-       {},
+       "predicted-bad-2",
+       {"predicted-err-2<=start"},
        "nlopt:LN_SBPLX",
        {},
        {"speckleRange=4"},
@@ -42,17 +42,18 @@ std::vector<Preset> BuiltInPresets() {
        "Study 6's loop for semi-global matching: nlopt:LN_SBPLX from OpenCV's sample parameters "
        "(samples/cpp/stereo_match.cpp) on blockSize 3..15, P1 50..1000, P2 400..4000, "
        "uniquenessRatio 0..30, speckleWindowSize 0..200, speckleRange 1..4, disp12MaxDiff 0..5 "
-       "and preFilterCap 5..63, minimising predicted-bad-2 + 8 x predicted-err-2",
+       "and preFilterCap 5..63, minimising predicted-bad-2 subject to predicted-err-2 no higher "
+       "than at the start (not tune's default for SGBM: Study 6 found it no better)",
        {"blockSize=3:15", "P1=50:1000", "P2=400:4000", "uniquenessRatio=0:30",
         "speckleWindowSize=0:200", "speckleRange=1:4", "disp12MaxDiff=0:5",
         "preFilterCap=5:63"},
-       "predicted-bad-2+8*predicted-err-2",
-       {},
+       "predicted-bad-2",
+       {"predicted-err-2<=start"},
        "nlopt:LN_SBPLX",
        {},
        {"blockSize=5", "P1=200", "P2=800", "uniquenessRatio=10", "speckleWindowSize=100",
         "speckleRange=2", "disp12MaxDiff=1", "preFilterCap=63", "mode=0"},
-       {"opencv-sgbm"}},
+       {}},
       {"p8-voxels",
        "tune's defaults for matchers without a recommended preset, and track's: es on "
        "uniquenessRatio minimising the p8 entropy subject to voxel-count >= half the count at "

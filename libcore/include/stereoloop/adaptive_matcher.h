@@ -123,6 +123,7 @@ class AdaptiveMatcher {
   std::unique_ptr<Matcher> matcher_;
   std::vector<Actuator> actuators_;
   Objective objective_;
+  Objective initial_objective_;  // As configured (relative constraints unresolved).
   bool default_objective_ = false;
   std::unique_ptr<Controller> controller_;
   std::string controller_name_;

@@ -17,16 +17,26 @@ struct ObjectiveTerm {
   std::string metric;   // Registered metric name.
 };
 
-// "voxel-count>=20000": the metric must satisfy `op bound` (in the metric's own unit).
+// "voxel-count>=20000": the metric must satisfy `op bound` (in the metric's own unit). The bound
+// may be relative to the start point's value of the metric, "predicted-err-2<=start+0.5" or
+// "voxel-count>=0.5*start": bound = start_scale * (value at the start) + start_offset, fixed
+// once the loop has measured the start (ResolveAtStart; `tune`, `track` and `compare` do, before
+// the search).
 struct Constraint {
   enum class Op { kGreaterEqual, kLessEqual };
   std::string metric;
   Op op = Op::kGreaterEqual;
   double bound = 0.0;
+  bool relative_to_start = false;  // Until resolved, `bound` is meaningless.
+  double start_scale = 1.0;
+  double start_offset = 0.0;
 
-  // "voxel-count>=20000", "gt-err-2<=5"; throws InvalidArgument naming the expected form.
+  // "voxel-count>=20000", "gt-err-2<=5", "predicted-err-2<=start+0.25", "voxel-count>=0.5*start";
+  // throws InvalidArgument naming the expected form.
   static Constraint Parse(const std::string& text);
   std::string ToString() const;
+  // The absolute constraint for the start's value of the metric.
+  Constraint ResolveAtStart(double start_value) const;
 };
 
 // The default GT-free objective of the closed loop (tune, the Python module, AdaptiveMatcher):
@@ -79,6 +89,13 @@ class Objective {
 
   // Every metric the cost needs, terms first, without repeats.
   std::vector<std::string> MetricNames() const;
+  // True while a constraint is relative to the start point (Evaluate refuses such an objective).
+  bool HasRelativeConstraints() const;
+  // Fixes every relative constraint's bound from the start's metrics. A relative constraint whose
+  // metric is undefined or not finite at the start is dropped; `notes` (may be null) gets one
+  // line per constraint saying what happened.
+  void ResolveRelativeConstraints(const std::map<std::string, MetricValue>& start,
+                                  std::vector<std::string>* notes);
   // The expression in canonical form, e.g. "0.7*p8-entropy+0.3*gt-bad-2".
   std::string ToString() const;
 
