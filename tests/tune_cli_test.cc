@@ -427,11 +427,11 @@ TEST(TuneCliTest, IllegalStartPointIsRefused) {
 TEST(TuneCliTest, ADegenerateSceneGivesFiniteCostsAndAWarning) {
   const fs::path dir = MakeTempDir("tune-black");
   cv::imwrite((dir / "black.png").string(), cv::Mat::zeros(64, 96, CV_8UC1));
-  const CommandResult r =
-      RunCli("tune --left " + Quote(dir / "black.png") + " --right " + Quote(dir / "black.png") +
-             " --matcher opencv-bm --set numDisparities=16 --set blockSize=9 --budget 6 "
-             "--no-plot --out " +
-             Quote(dir / "out"));
+  const std::string pair =
+      "tune --left " + Quote(dir / "black.png") + " --right " + Quote(dir / "black.png") +
+      " --matcher opencv-bm --set numDisparities=16 --set blockSize=9 --budget 6 --no-plot ";
+  // Study 1's objective needs valid pixels (lr-consistency): every point is degenerate.
+  const CommandResult r = RunCli(pair + "--preset bm-recommended --out " + Quote(dir / "out"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("every point the controller evaluated is degenerate"));
   const auto j = ReadJson(dir / "out" / "result.json");
@@ -441,6 +441,13 @@ TEST(TuneCliTest, ADegenerateSceneGivesFiniteCostsAndAWarning) {
     EXPECT_TRUE(std::isfinite(std::stod(row.at("cost")))) << row.at("cost");
     EXPECT_FALSE(row.at("note").empty());  // Why the point is degenerate.
   }
+  // The default loop's predicted-bad-2 is defined (100 %: nothing is right) and its constraint,
+  // relative to an undefined start, is dropped with a note: the start is kept, and said so.
+  const CommandResult d = RunCli(pair + "--out " + Quote(dir / "out-default"));
+  ASSERT_EQ(d.exit_code, 0) << d.output;
+  EXPECT_THAT(d.output, HasSubstr("constraint predicted-err-2<=start dropped"));
+  EXPECT_THAT(d.output, HasSubstr("kept:       the start parameters"));
+  EXPECT_TRUE(ReadJson(dir / "out-default" / "result.json")["kept_start"].get<bool>());
 }
 
 TEST(TuneCliTest, GroundTruthObjectiveOnASceneWithoutGroundTruth) {

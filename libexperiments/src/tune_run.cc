@@ -78,7 +78,7 @@ void PrintPlan(const TunePlan& plan, std::uint64_t seed, std::ostream& log) {
       << "horopter:   " << plan.scene.DescribeHoropter() << "\n";
   if (plan.recommended) {
     log << "preset:     " << plan.preset.name << " (recommended for " << plan.configured.name
-        << " by the objective study; --preset, --objective, --controller or --actuator "
+        << " by its study, docs/results.md; --preset, --objective, --controller or --actuator "
            "choose otherwise)\n";
   }
   log << "matcher:    " << plan.configured.name << " " << FormatParameters(spec, fixed) << "\n"
