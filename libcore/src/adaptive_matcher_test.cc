@@ -106,6 +106,33 @@ TEST_F(AdaptiveMatcherTest, AdaptiveModeStepsOncePerFrameAndMovesTheActuator) {
   EXPECT_EQ(adaptive.Parameters(), after);
 }
 
+TEST_F(AdaptiveMatcherTest, TheExpectedErrorObjectiveRunsOnlineWithItsBoundFromTheFirstFrame) {
+  // Study 6's objective online: the learned confidence needs the matcher (a right-view run) and
+  // its constraint is relative to the start, measured on the first frame.
+  RunConfig c = BmConfig(AdaptiveConfig::Mode::kAdaptive);
+  c.actuators = {{"uniquenessRatio", 0.0, 60.0}};
+  c.objective = "predicted-bad-2";
+  c.constraints = {"predicted-err-2<=start+0.5"};
+  AdaptiveMatcher adaptive(c);
+  EXPECT_TRUE(adaptive.objective().HasRelativeConstraints());
+  double first_bound = 0.0;
+  for (int t = 0; t < 4; ++t) {
+    const AdaptiveFrame& f = adaptive.Compute(pair_->left, pair_->right);
+    ASSERT_TRUE(f.adapted);
+    ASSERT_TRUE(std::isfinite(f.cost)) << "frame " << t;
+    ASSERT_TRUE(f.metrics.at("predicted-err-2").defined());
+    ASSERT_FALSE(adaptive.objective().HasRelativeConstraints());
+    const Constraint& bound = adaptive.objective().constraints().at(0);
+    if (t == 0) {
+      first_bound = bound.bound;
+      EXPECT_NEAR(bound.bound, f.metrics.at("predicted-err-2").value + 0.5, 1e-9);
+    }
+    EXPECT_EQ(bound.bound, first_bound);  // Fixed after the first frame.
+  }
+  adaptive.Reset();  // Measured again from the next first frame.
+  EXPECT_TRUE(adaptive.objective().HasRelativeConstraints());
+}
+
 TEST_F(AdaptiveMatcherTest, ATightTimeBudgetSkipsTheStepAndReusesTheParameters) {
   RunConfig c = BmConfig(AdaptiveConfig::Mode::kAdaptive);
   c.adaptive.frame_budget_ms = 1e-6;  // Nothing fits: every frame after the first skips.
