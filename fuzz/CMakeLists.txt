@@ -4,6 +4,7 @@
 stereoloop_listed_sources(STEREOLOOP_FUZZ_SOURCES
   calibration_target.cc
   cli_value_target.cc
+  confidence_model_target.cc
   config_target.cc
   experiment_target.cc
   fuzz_input.cc

@@ -26,6 +26,8 @@ constexpr Target kTargets[] = {
      FuzzCliValue, CliValueSeeds},
     {"opencv-yaml", "OpenCV FileStorage YAML import (--config of cv::StereoBM::write files)",
      FuzzOpenCvYaml, OpenCvYamlSeeds},
+    {"confidence-model", "learned confidence model files (models/confidence-*.yml)",
+     FuzzConfidenceModel, ConfidenceModelSeeds},
 };
 
 }  // namespace

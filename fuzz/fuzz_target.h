@@ -60,5 +60,7 @@ void FuzzCliValue(std::string_view input);
 std::vector<Seed> CliValueSeeds();
 void FuzzOpenCvYaml(std::string_view input);
 std::vector<Seed> OpenCvYamlSeeds();
+void FuzzConfidenceModel(std::string_view input);
+std::vector<Seed> ConfidenceModelSeeds();
 
 }  // namespace stereoloop::fuzz

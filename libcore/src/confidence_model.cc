@@ -80,6 +80,16 @@ ConfidenceModel::ConfidenceModel(std::string family, FeatureInputs inputs,
                           std::to_string(feature_count() * kFeatureBins) + " table entries, got " +
                           std::to_string(tables_.size()));
   }
+  // Finite and moderate (|v| < 1e6), so that the score range and its look-up are well defined.
+  const auto moderate = [](float v) { return std::isfinite(v) && std::abs(v) < 1e6f; };
+  if (!moderate(bias_) || !std::all_of(tables_.begin(), tables_.end(), moderate) ||
+      !std::all_of(scores_.begin(), scores_.end(), moderate)) {
+    throw InvalidArgument("a confidence model's tables, bias and calibration scores must be finite");
+  }
+  if (!std::all_of(probabilities_.begin(), probabilities_.end(),
+                   [](float p) { return p >= 0.0f && p <= 1.0f; })) {
+    throw InvalidArgument("a confidence model's calibrated probabilities must lie in [0, 1]");
+  }
   if (scores_.empty() || scores_.size() != probabilities_.size() ||
       !std::is_sorted(scores_.begin(), scores_.end()) ||
       !std::is_sorted(probabilities_.begin(), probabilities_.end())) {
@@ -154,7 +164,14 @@ ConfidenceModel ConfidenceModel::Load(const fs::path& path) {
   } catch (const cv::Exception& e) {
     Refuse(path, std::string("not a readable model file (") + e.err + ")");
   }
-  const cv::FileNode root = file.root();
+  try {
+    return FromFileStorage(path, file.root());
+  } catch (const cv::Exception& e) {
+    Refuse(path, std::string("not a readable model file (") + e.err + ")");
+  }
+}
+
+ConfidenceModel ConfidenceModel::FromFileStorage(const fs::path& path, const cv::FileNode& root) {
   if (root["format"].empty() || static_cast<std::string>(root["format"]) != kFormat) {
     Refuse(path, std::string("not a confidence model (no 'format: ") + kFormat + "')");
   }
