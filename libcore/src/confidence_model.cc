@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include <opencv2/core/utility.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "stereoloop/error.h"
 #include "stereoloop/io.h"
@@ -38,20 +39,6 @@ const char* InputsName(FeatureInputs inputs) {
   throw IoError("confidence model '" + path.string() + "': " + what +
                 "; retrain it with " + kConfidenceTrainCommand +
                 " (or point STEREOLOOP_MODEL_DIR at a folder with current models)");
-}
-
-std::vector<float> ReadFloats(const cv::FileNode& node) {
-  std::vector<float> out;
-  if (!node.isSeq()) return out;
-  for (const auto& n : node) out.push_back(static_cast<float>(static_cast<double>(n)));
-  return out;
-}
-
-std::vector<std::string> ReadStrings(const cv::FileNode& node) {
-  std::vector<std::string> out;
-  if (!node.isSeq()) return out;
-  for (const auto& n : node) out.push_back(static_cast<std::string>(n));
-  return out;
 }
 
 void WriteStrings(cv::FileStorage& fs, const char* key, const std::vector<std::string>& values) {
@@ -155,37 +142,42 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
   return out;
 }
 
-ConfidenceModel ConfidenceModel::Load(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) Refuse(path, "no such file");
-  cv::FileStorage file;
-  try {
-    if (!file.open(path.string(), cv::FileStorage::READ)) Refuse(path, "cannot open it");
-  } catch (const cv::Exception& e) {
-    Refuse(path, std::string("not a readable model file (") + e.err + ")");
-  }
-  try {
-    return FromFileStorage(path, file.root());
-  } catch (const cv::Exception& e) {
-    Refuse(path, std::string("not a readable model file (") + e.err + ")");
-  }
-}
+namespace {
 
-ConfidenceModel ConfidenceModel::FromFileStorage(const fs::path& path, const cv::FileNode& root) {
-  if (root["format"].empty() || static_cast<std::string>(root["format"]) != kFormat) {
+// The checks and fields of Load on the parsed file.
+ConfidenceModel ModelFromYaml(const fs::path& path, const YAML::Node& root) {
+  const auto text_of = [](const YAML::Node& n) {
+    return n && n.IsScalar() ? n.as<std::string>() : std::string();
+  };
+  const auto int_of = [](const YAML::Node& n) { return n && n.IsScalar() ? n.as<int>() : -1; };
+  const auto strings = [](const YAML::Node& n) {
+    std::vector<std::string> out;
+    if (n && n.IsSequence()) {
+      for (const auto& v : n) out.push_back(v.as<std::string>());
+    }
+    return out;
+  };
+  const auto floats = [](const YAML::Node& n) {
+    std::vector<float> out;
+    if (n && n.IsSequence()) {
+      for (const auto& v : n) out.push_back(v.as<float>());
+    }
+    return out;
+  };
+  if (text_of(root["format"]) != kFormat) {
     Refuse(path, std::string("not a confidence model (no 'format: ") + kFormat + "')");
   }
-  if (static_cast<int>(root["format_version"]) != kFormatVersion) {
-    Refuse(path, "format version " + std::to_string(static_cast<int>(root["format_version"])) +
+  if (int_of(root["format_version"]) != kFormatVersion) {
+    Refuse(path, "format version " + std::to_string(int_of(root["format_version"])) +
                      ", this stereoloop reads " + std::to_string(kFormatVersion));
   }
-  const int feature_version = static_cast<int>(root["feature_version"]);
+  const int feature_version = int_of(root["feature_version"]);
   if (feature_version != kConfidenceFeatureVersion) {
     Refuse(path, "trained on feature version " + std::to_string(feature_version) +
                      ", this stereoloop computes version " +
                      std::to_string(kConfidenceFeatureVersion));
   }
-  const std::string inputs_name = static_cast<std::string>(root["inputs"]);
+  const std::string inputs_name = text_of(root["inputs"]);
   FeatureInputs inputs;
   if (inputs_name == InputsName(FeatureInputs::kDisparity)) {
     inputs = FeatureInputs::kDisparity;
@@ -194,29 +186,61 @@ ConfidenceModel ConfidenceModel::FromFileStorage(const fs::path& path, const cv:
   } else {
     Refuse(path, "unknown inputs '" + inputs_name + "'");
   }
-  if (ReadStrings(root["features"]) != ConfidenceFeatureNames(inputs)) {
+  if (strings(root["features"]) != ConfidenceFeatureNames(inputs)) {
     Refuse(path, "its feature list differs from this stereoloop's");
   }
-  if (static_cast<int>(root["bins"]) != kFeatureBins) {
-    Refuse(path, "its features have " + std::to_string(static_cast<int>(root["bins"])) +
+  if (int_of(root["bins"]) != kFeatureBins) {
+    Refuse(path, "its features have " + std::to_string(int_of(root["bins"])) +
                      " bins, this stereoloop uses " + std::to_string(kFeatureBins));
   }
-  Provenance provenance;
-  const cv::FileNode training = root["training"];
-  provenance.command = static_cast<std::string>(training["command"]);
-  provenance.fit_scenes = ReadStrings(training["fit_scenes"]);
-  provenance.calibration_scenes = ReadStrings(training["calibration_scenes"]);
-  provenance.seed = static_cast<int>(training["seed"]);
-  provenance.parameter_sets = static_cast<int>(training["parameter_sets"]);
-  provenance.samples = static_cast<int>(training["samples"]);
-  provenance.version = static_cast<std::string>(training["version"]);
+  ConfidenceModel::Provenance provenance;
+  const YAML::Node training = root["training"];
+  if (training && training.IsMap()) {
+    provenance.command = text_of(training["command"]);
+    provenance.fit_scenes = strings(training["fit_scenes"]);
+    provenance.calibration_scenes = strings(training["calibration_scenes"]);
+    provenance.seed = int_of(training["seed"]);
+    provenance.parameter_sets = int_of(training["parameter_sets"]);
+    provenance.samples = int_of(training["samples"]);
+    provenance.version = text_of(training["version"]);
+  }
+  const YAML::Node calibration = root["calibration"];
+  if (!root["bias"] || !root["bias"].IsScalar() || !calibration || !calibration.IsMap()) {
+    Refuse(path, "truncated or damaged: no bias or calibration");
+  }
   try {
-    return ConfidenceModel(static_cast<std::string>(root["family"]), inputs,
-                           ReadFloats(root["tables"]), static_cast<float>(static_cast<double>(root["bias"])),
-                           ReadFloats(root["calibration"]["scores"]),
-                           ReadFloats(root["calibration"]["probabilities"]), provenance);
+    return ConfidenceModel(text_of(root["family"]), inputs, floats(root["tables"]),
+                           root["bias"].as<float>(), floats(calibration["scores"]),
+                           floats(calibration["probabilities"]), provenance);
   } catch (const InvalidArgument& e) {
     Refuse(path, std::string("truncated or damaged: ") + e.what());
+  }
+}
+
+}  // namespace
+
+ConfidenceModel ConfidenceModel::Load(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) Refuse(path, "no such file");
+  std::string text;
+  try {
+    text = ReadTextFile(path, "confidence model");
+  } catch (const IoError&) {
+    Refuse(path, "cannot read it");
+  }
+  // Parsed with yaml-cpp, as every YAML file stereoloop reads (OpenCV's FileStorage parser can
+  // hang on malformed input); Save writes FileStorage's "%YAML:1.0" directive, which yaml-cpp
+  // does not know.
+  if (text.rfind("%YAML:", 0) == 0) {
+    const std::size_t eol = text.find('\n');
+    text.erase(0, eol == std::string::npos ? text.size() : eol + 1);
+  }
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsMap()) Refuse(path, "not a confidence model (not a YAML map)");
+    return ModelFromYaml(path, root);
+  } catch (const YAML::Exception& e) {
+    Refuse(path, std::string("not a readable model file (") + e.what() + ")");
   }
 }
 

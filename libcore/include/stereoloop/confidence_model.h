@@ -65,8 +65,6 @@ class ConfidenceModel {
   cv::Mat Predict(const ConfidenceFeatures& features) const;
 
  private:
-  static ConfidenceModel FromFileStorage(const std::filesystem::path& path,
-                                         const cv::FileNode& root);
   void BuildLookUp();
 
   std::string family_;
