@@ -210,16 +210,22 @@ py::dict Plugins() {
                   "controllers"_a = ControllerRegistry::Instance().Names());
 }
 
-py::array_t<float> Match(const py::array& left, const py::array& right, const std::string& name,
-                         const py::kwargs& params) {
-  LoadDefaultPluginModules();
-  auto matcher = MatcherRegistry::Instance().Create(name);
-  const ParameterSet values = matcher->Spec().Complete(ParametersFromDict(matcher->Spec(), params));
+// A grey, validated pair from two numpy views (grey or BGR, any strides).
+StereoPair PairFromArrays(const py::array& left, const py::array& right) {
   StereoPair pair;
   pair.name = "numpy";
   pair.left = Grey(MatFromArray(left, "left"));
   pair.right = Grey(MatFromArray(right, "right"));
   pair.Validate();
+  return pair;
+}
+
+py::array_t<float> Match(const py::array& left, const py::array& right, const std::string& name,
+                         const py::kwargs& params) {
+  LoadDefaultPluginModules();
+  auto matcher = MatcherRegistry::Instance().Create(name);
+  const ParameterSet values = matcher->Spec().Complete(ParametersFromDict(matcher->Spec(), params));
+  const StereoPair pair = PairFromArrays(left, right);
   Disparity d;
   {
     py::gil_scoped_release release;  // The arrays stay referenced by the caller's frame.
@@ -236,11 +242,7 @@ py::dict Confidence(const py::array& left, const py::array& right, const std::st
   LoadDefaultPluginModules();
   auto matcher = MatcherRegistry::Instance().Create(name);
   const ParameterSet values = matcher->Spec().Complete(ParametersFromDict(matcher->Spec(), params));
-  StereoPair pair;
-  pair.name = "numpy";
-  pair.left = Grey(MatFromArray(left, "left"));
-  pair.right = Grey(MatFromArray(right, "right"));
-  pair.Validate();
+  const StereoPair pair = PairFromArrays(left, right);
   std::optional<Observation> observation;
   ConfidenceMap confidence;
   {

@@ -32,7 +32,10 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "objectives"))
 from scenes import CALIBRATION, DATA, FIT, ROOT, SCENES, TEST  # noqa: E402
+from run import spearman  # noqa: E402  Study 1's rank correlation (ties averaged).
 
 BIN = os.path.join(os.environ.get("BUILD_DIR", os.path.join(ROOT, "build")), "bin", "stereoloop")
 ERR_TOLERANCE = 0.25  # gt-err-2 may rise this much [points] and still count as not higher.
@@ -135,28 +138,6 @@ def tune(scene, family, out):
             (["--budget", str(budget)] if budget else []))
     with open(path) as f:
         return json.load(f)
-
-
-def ranks(x):
-    order = np.argsort(x, kind="mergesort")
-    r = np.empty(len(x))
-    r[order] = np.arange(len(x))
-    sx = x[order]
-    i = 0
-    while i < len(sx):
-        j = i
-        while j + 1 < len(sx) and sx[j + 1] == sx[i]:
-            j += 1
-        r[order[i:j + 1]] = 0.5 * (i + j)
-        i = j + 1
-    return r
-
-
-def spearman(a, b):
-    ok = np.isfinite(a) & np.isfinite(b)
-    if ok.sum() < 3 or np.std(a[ok]) == 0 or np.std(b[ok]) == 0:
-        return math.nan
-    return float(np.corrcoef(ranks(a[ok]), ranks(b[ok]))[0, 1])
 
 
 def dominates(point, base):

@@ -320,10 +320,11 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
   float bias = 0.0f;
   CompileStumps(*boost, features, &tables, &bias);
   ConfidenceTrainSummary summary;
+  // The tables without a calibration yet: their raw scores.
+  const ConfidenceModel uncalibrated(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});
   // The compiled tables must give Boost's own raw output.
   {
-    const ConfidenceModel raw(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});
-    const std::vector<float> mine = Scores(raw, fit);
+    const std::vector<float> mine = Scores(uncalibrated, fit);
     for (long i = 0; i < fit.size(); i += std::max<long>(1, fit.size() / 2000)) {
       // RAW_OUTPUT alone gives Boost's 0/1 decision; with PREDICT_SUM, the sum itself.
       const float theirs =
@@ -337,7 +338,6 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
                   std::to_string(summary.compiled_max_difference));
     }
   }
-  const ConfidenceModel uncalibrated(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});
   const std::vector<float> calibration_scores = Scores(uncalibrated, calibration);
   std::vector<std::pair<float, float>> pairs;
   for (long i = 0; i < calibration.size(); ++i) {
