@@ -22,6 +22,7 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/json_output.cc
   src/match_output.cc
   src/matcher_options.cc
+  src/output_lock.cc
   src/parameter_config.cc
   src/plant_journal.cc
   src/plot.cc
@@ -35,6 +36,7 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/run_fingerprint.cc
   src/run_setup.cc
   src/scene_options.cc
+  src/stop_request.cc
   src/sweep_files.cc
   src/sweep_results.cc
   src/sweep_run.cc

@@ -63,7 +63,7 @@ int RunMatch(int argc, char** argv) {
   RequireValid(options);
 
   const fs::path out_dir(options.out);
-  const RunSetup setup = SetUpRun(out_dir, options.scene, options.matcher);
+  const RunSetup setup = SetUpRun(out_dir, "match", options.scene, options.matcher);
   const Scene& scene = setup.scene;
   const StereoPair& pair = scene.pair;
   const ConfiguredMatcher& configured = setup.configured;

@@ -1,7 +1,8 @@
 // stereoloop: closed-loop stereo depth estimation, one binary with subcommands.
 //
 // Exit codes: 0 success, 1 runtime error (missing file, bad value, unknown plugin...), 2 usage
-// error (malformed command line). Every failure prints "stereoloop: error: <message>" on stderr;
+// error (malformed command line), 130 / 143 for sweep, tune, track and compare stopped by SIGINT
+// / SIGTERM (what they finished is journaled; the same command resumes). Every failure prints "stereoloop: error: <message>" on stderr;
 // no exception leaves main().
 #include <cstring>
 #include <exception>
@@ -12,6 +13,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "stereoloop/error.h"
+#include "stereoloop/experiments/stop_request.h"
 #include "stereoloop/plugin_module.h"
 #include "stereoloop/registry.h"
 
@@ -29,7 +31,8 @@ void PrintUsage(std::ostream& out) {
   }
   out << "\nenvironment: STEREOLOOP_PLUGIN_PATH  ':'-separated folders of plugin modules (*.so)\n"
          "             STEREOLOOP_PYTHON       interpreter for plots (default /usr/bin/python3)\n"
-         "exit codes:  0 ok, 1 runtime error, 2 usage error\n";
+         "exit codes:  0 ok, 1 runtime error, 2 usage error, 130/143 stopped by SIGINT/SIGTERM\n"
+         "             (sweep, tune, track and compare: rerun the same command to resume)\n";
 }
 
 int Dispatch(int argc, char** argv) {
@@ -46,7 +49,9 @@ int Dispatch(int argc, char** argv) {
   stereoloop::CheckRegistrations();
   stereoloop::LoadPluginModulesFromEnvironment();
   for (const auto& c : kCommands) {
-    if (command == c.name) return c.run(argc - 1, argv + 1);
+    if (command != c.name) continue;
+    if (c.stops_cleanly) stereoloop::experiments::InstallStopHandlers();
+    return c.run(argc - 1, argv + 1);
   }
   std::vector<std::string> known;
   for (const auto& c : kCommands) known.emplace_back(c.name);
@@ -61,6 +66,10 @@ int main(int argc, char** argv) {
     return Dispatch(argc, argv);
   } catch (const stereoloop::cli::ExitRequest& exit) {
     return exit.code;
+  } catch (const stereoloop::Cancelled& e) {
+    // Stopped by SIGINT / SIGTERM: the message says what a rerun resumes.
+    std::cerr << "stereoloop: stopped: " << e.what() << "\n";
+    return e.signal() > 0 ? 128 + e.signal() : stereoloop::cli::kExitRuntimeError;
   } catch (const stereoloop::UsageError& e) {
     std::cerr << "stereoloop: error: " << e.what() << "\n";
     return stereoloop::cli::kExitUsageError;

@@ -1,5 +1,7 @@
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <system_error>
@@ -43,9 +45,14 @@ void WriteTextAtomically(const fs::path& path, const std::string& text) {
   WriteAtomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw IoError("cannot write '" + path.string() + "': cannot open a file there");
+    errno = 0;
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.flush();
-    if (!out) throw IoError("cannot write '" + path.string() + "' (disk full?)");
+    if (!out) {
+      // errno of the failed write(2): ENOSPC, EFBIG (RLIMIT_FSIZE), EDQUOT, EIO.
+      throw IoError("cannot write '" + path.string() + "': " +
+                    (errno != 0 ? std::strerror(errno) : "the write failed (disk full?)"));
+    }
   });
 }
 

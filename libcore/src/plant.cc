@@ -109,6 +109,9 @@ Plant::Measurement Plant::MeasureOrReplay(const std::vector<double>& snapped,
                                           double* seconds) const {
   Measurement m;
   if (store_ != nullptr && store_->Find(frame_, snapped, &m, seconds)) return m;
+  if (stop_ != nullptr && stop_->load()) {
+    throw Cancelled("the plant was asked to stop before measuring another point");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   m = Measure(snapped);
   *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -10,6 +10,7 @@
 #include "stereoloop/experiments/experiment_file.h"
 #include "stereoloop/experiments/experiment_matrix.h"
 #include "stereoloop/experiments/json_output.h"
+#include "stereoloop/experiments/output_lock.h"
 #include "stereoloop/io.h"
 #include "stereoloop/text.h"
 
@@ -63,6 +64,9 @@ CompareResult Merge(const CompareOptions& options, std::ostream* log) {
   matrix.erase("shard");
   const fs::path jobs_dir = out / "jobs";
   EnsureOutputDirectory(jobs_dir);
+  // Held until the reports are written: a second run into the folder fails at once.
+  const OutputLock lock(out, "compare --merge");
+  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
   int copied = 0;
   for (const auto& job : matrix.at("jobs")) {
     const std::string name = job.at("id").get<std::string>() + ".json";
@@ -134,6 +138,9 @@ CompareResult Run(const CompareOptions& options, std::ostream* log) {
     return result;
   }
   EnsureOutputDirectory(out);
+  // Held until the reports are written: a second run into the folder fails at once.
+  const OutputLock lock(out, "compare");
+  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
   Json matrix = MatrixJson(experiment, jobs);
   if (!options.shard.empty()) matrix["shard"] = options.shard;
   WriteTextAtomically(out / "experiment.json", DumpJson(matrix));

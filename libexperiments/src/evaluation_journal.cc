@@ -1,6 +1,7 @@
 #include "stereoloop/experiments/evaluation_journal.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -154,14 +155,24 @@ EvaluationJournal::~EvaluationJournal() {
 void EvaluationJournal::Append(const Json& record) {
   const std::string line = record.dump() + "\n";
   std::lock_guard<std::mutex> lock(mutex_);
+  if (!write_error_.empty()) throw IoError(write_error_);
+  // Where this line starts: a write that fails half-way is cut back to here, so that the journal
+  // stays a sequence of whole lines even when the disk fills up (or RLIMIT_FSIZE is reached).
+  struct stat before {};
+  const bool sized = ::fstat(fd_, &before) == 0;
   // One write(2) for the whole line; loop only for the (rare) short write or EINTR.
   std::size_t done = 0;
   while (done < line.size()) {
     const ssize_t n = ::write(fd_, line.data() + done, line.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      throw IoError("cannot append to journal '" + path_.string() + "': " +
-                    (n < 0 ? std::strerror(errno) : "nothing written (disk full?)"));
+      const std::string why = n < 0 ? std::strerror(errno) : "nothing written (disk full?)";
+      const bool cut = done == 0 || (sized && ::ftruncate(fd_, before.st_size) == 0);
+      // Later appends fail the same way: the run is ending, and a line after a hole would be lost.
+      write_error_ = "cannot append to journal '" + path_.string() + "': " + why +
+                     (cut ? "; the journal keeps every record before this one"
+                          : "; its last line is torn and is dropped when the run resumes");
+      throw IoError(write_error_);
     }
     done += static_cast<std::size_t>(n);
   }

@@ -16,6 +16,7 @@
 #include "stereoloop/experiments/experiment_baselines.h"
 #include "stereoloop/experiments/matcher_options.h"
 #include "stereoloop/experiments/progress.h"
+#include "stereoloop/experiments/stop_request.h"
 #include "stereoloop/io.h"
 #include "stereoloop/loop.h"
 #include "stereoloop/metric_selection.h"
@@ -150,6 +151,7 @@ void RunOracle(const JobSpec& job, const Scene& scene, JobRecord* record) {
   };
   const auto points = OracleGrid(*make(1), job.inputs.at("max_points").get<int>());
   auto plant = make(static_cast<int>(points.size()));
+  plant->set_stop_flag(&StopFlag());
   plant->EvaluateBatch(points);
   const Evaluation* best = plant->best();
   if (best == nullptr) throw Error("the oracle grid has no point");
@@ -185,6 +187,7 @@ void RunLoop(const JobSpec& job, const Scene& scene, JobRecord* record) {
                         configured.parameters, loop_spec.budget, /*ground_truth_metrics=*/true);
   MinimizeOptions minimize;
   minimize.seed = loop_spec.seed;
+  loop.plant->set_stop_flag(&StopFlag());
   const Summary summary = loop.controller->Minimize(*loop.plant, minimize);
   // In the order of the record's keys: a failure leaves the fields before it.
   record->termination = ToString(summary.termination);
@@ -264,6 +267,8 @@ JobRecord RunJob(const JobSpec& job, const Scene& scene) {
       RunLoop(job, scene, &record);
     }
     record.ok = true;
+  } catch (const Cancelled&) {
+    throw;  // Stopped on request: no record, the job runs again when the experiment resumes.
   } catch (const std::exception& error) {
     record.ok = false;
     record.error = error.what();
@@ -301,16 +306,28 @@ RunJobsStats RunJobs(const std::vector<JobSpec>& jobs, const std::map<std::strin
   if (options.progress) progress.emplace("compare", static_cast<long>(pending.size()), "jobs");
   std::atomic<std::size_t> next{0};
   std::atomic<int> failed{0};
+  std::atomic<int> written{0};
+  std::atomic<bool> write_failed{false};
   std::mutex error_mutex;
   std::string write_error;
+  // A worker takes no new job once a record could not be written (the disk is full, say) or a
+  // stop was requested; the jobs running then finish, or end with Cancelled.
   const auto work = [&] {
-    for (std::size_t i = next++; i < pending.size(); i = next++) {
+    for (std::size_t i = next++; i < pending.size() && !write_failed && !StopRequested();
+         i = next++) {
       const JobSpec& job = *pending[i];
-      const JobRecord record = RunJob(job, scenes.at(job.inputs.at("scene").at("label")));
+      JobRecord record;
+      try {
+        record = RunJob(job, scenes.at(job.inputs.at("scene").at("label")));
+      } catch (const Cancelled&) {
+        break;
+      }
       if (!record.ok) ++failed;
       try {
         WriteTextAtomically(jobs_dir / (job.id + ".json"), DumpJson(record.ToJson()));
+        ++written;
       } catch (const std::exception& error) {
+        write_failed = true;
         std::lock_guard<std::mutex> lock(error_mutex);
         if (write_error.empty()) write_error = error.what();
       }
@@ -323,7 +340,16 @@ RunJobsStats RunJobs(const std::vector<JobSpec>& jobs, const std::map<std::strin
   work();
   for (auto& t : threads) t.join();
   if (progress) progress->Finish();
-  if (!write_error.empty()) throw IoError("cannot write a job record: " + write_error);
+  if (!write_error.empty()) {
+    throw IoError("cannot write a job record: " + write_error + "; the " +
+                  std::to_string(stats.reused + written) + " records in '" + jobs_dir.string() +
+                  "' are kept, and a rerun runs the other jobs");
+  }
+  ThrowIfStopRequested("compare", std::to_string(stats.reused + written) + " of " +
+                                      std::to_string(jobs.size()) + " jobs have records in " +
+                                      jobs_dir.string() +
+                                      "; run the same command again to run the other " +
+                                      std::to_string(jobs.size() - stats.reused - written));
   stats.run = static_cast<int>(pending.size());
   stats.failed = failed;
   return stats;

@@ -52,4 +52,14 @@ Json SceneFingerprintJson(const SceneOptions& options, const Scene& scene) {
   return out;
 }
 
+Json FramesFingerprintJson(const std::vector<StereoPair>& frames) {
+  Json out = Json::array();
+  for (const StereoPair& f : frames) {
+    out.push_back({{"left", ImageHash(f.left)},
+                   {"right", ImageHash(f.right)},
+                   {"ground_truth", f.ground_truth ? ImageHash(f.ground_truth->disparity) : Json()}});
+  }
+  return out;
+}
+
 }  // namespace stereoloop::experiments

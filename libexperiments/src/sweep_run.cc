@@ -1,7 +1,9 @@
 #include "stereoloop/experiments/sweep_run.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <iostream>
 #include <set>
 #include <system_error>
 #include <thread>
@@ -13,6 +15,7 @@
 #include "stereoloop/experiments/json_output.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/run_fingerprint.h"
+#include "stereoloop/experiments/stop_request.h"
 #include "stereoloop/experiments/sweep_results.h"
 #include "stereoloop/matcher_plant.h"
 #include "stereoloop/metric_selection.h"
@@ -128,8 +131,11 @@ class SweepStore : public MeasurementStore {
     const PointResult r = ToPointResult(m, metrics_);
     journal_->Append(PointRecord(index, point, r));  // Serialised inside.
     results_->Set(index, r.values, r.status);
+    ++recorded_;
     progress_->Advance();
   }
+
+  long recorded() const { return recorded_.load(); }  // Points journaled by this run.
 
  private:
   const ActuatorSpace& grid_;
@@ -137,6 +143,7 @@ class SweepStore : public MeasurementStore {
   EvaluationJournal* journal_;
   SweepResults* results_;
   Progress* progress_;
+  std::atomic<long> recorded_{0};
 };
 
 // ---- resolving ------------------------------------------------------------------------------
@@ -173,7 +180,7 @@ void ResolveParameters(Sweep* sweep) {
 Sweep ResolveSweep(const SweepOptions& options) {
   Sweep sweep;
   sweep.out_dir = options.out;
-  sweep.setup = SetUpRun(sweep.out_dir, options.scene, options.matcher);
+  sweep.setup = SetUpRun(sweep.out_dir, "sweep", options.scene, options.matcher);
   sweep.grid = ParseGrid(sweep.spec(), options.actuators);
   sweep.points = sweep.grid.CheckGridSize();
   ResolveParameters(&sweep);
@@ -275,13 +282,26 @@ void Evaluate(const Sweep& sweep, const std::vector<long>& todo, EvaluationJourn
   Progress progress("sweep", static_cast<long>(todo.size()));
   SweepStore store(sweep.grid, sweep.metrics, journal, results, &progress);
   plant.set_measurement_store(&store);
+  // SIGINT / SIGTERM: the points being measured finish and are journaled, no other starts.
+  plant.set_stop_flag(&StopFlag());
   std::vector<std::vector<double>> batch;
-  for (std::size_t t = 0; t < todo.size(); t += kBatchPoints) {
-    batch.clear();
-    for (std::size_t k = t; k < std::min(todo.size(), t + kBatchPoints); ++k) {
-      batch.push_back(sweep.grid.ToNormalized(sweep.grid.Point(todo[k])));
+  try {
+    for (std::size_t t = 0; t < todo.size(); t += kBatchPoints) {
+      batch.clear();
+      for (std::size_t k = t; k < std::min(todo.size(), t + kBatchPoints); ++k) {
+        batch.push_back(sweep.grid.ToNormalized(sweep.grid.Point(todo[k])));
+      }
+      plant.EvaluateBatch(batch);
     }
-    plant.EvaluateBatch(batch);
+  } catch (const Cancelled&) {
+    progress.Finish();
+    const long done = sweep.points - static_cast<long>(todo.size()) + store.recorded();
+    ThrowIfStopRequested("sweep",
+                         std::to_string(done) + " of " + std::to_string(sweep.points) +
+                             " points are in " + journal->path().string() +
+                             "; run the same command again to evaluate the other " +
+                             std::to_string(sweep.points - done));
+    throw;
   }
   progress.Finish();
 }

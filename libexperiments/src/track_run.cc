@@ -4,12 +4,18 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
+#include <system_error>
 
 #include "stereoloop/error.h"
 #include "stereoloop/experiments/csv.h"
+#include "stereoloop/experiments/output_lock.h"
+#include "stereoloop/experiments/plant_journal.h"
 #include "stereoloop/experiments/plot.h"
 #include "stereoloop/experiments/progress.h"
+#include "stereoloop/experiments/run_fingerprint.h"
+#include "stereoloop/experiments/stop_request.h"
 #include "stereoloop/io.h"
 #include "stereoloop/metric_selection.h"
 #include "stereoloop/sequence.h"
@@ -20,6 +26,10 @@ namespace fs = std::filesystem;
 namespace stereoloop::experiments {
 
 namespace {
+
+// The checkpoint journals in the output folder: the closed loop's and the open loop's.
+constexpr const char* kClosedJournal = "track.journal.jsonl";
+constexpr const char* kOpenJournal = "track.open-loop.journal.jsonl";
 
 struct FrameResult {
   Evaluation closed;  // At the controller's point.
@@ -142,24 +152,79 @@ void PrintPlan(const TrackOptions& options, const TrackPlan& plan, std::ostream&
   log << "\n" << std::flush;
 }
 
+// The journals: the measurements of an earlier, killed run of the same settings, one for the
+// closed loop and one for the open loop. The fingerprint is everything that determines them:
+// every frame's content, the matcher, its parameters, the loop and the seed.
+struct TrackJournals {
+  std::unique_ptr<PlantJournal> closed;
+  std::unique_ptr<PlantJournal> open;
+};
+
+TrackJournals OpenJournals(const TrackOptions& options, const TrackPlan& plan, std::ostream* log) {
+  const ParameterSpec& spec = plan.configured.matcher->Spec();
+  const Json run = {{"first", SceneFingerprintJson(options.scene, plan.first)},
+                    {"frames", FramesFingerprintJson(plan.frames)},
+                    {"source", plan.source},
+                    {"matcher", plan.configured.name},
+                    {"parameters", ParametersJson(spec, plan.configured.parameters)},
+                    {"loop", LoopJson(plan.loop, spec)},
+                    {"seed", options.loop.seed}};
+  const fs::path out_dir(options.out);
+  TrackJournals journals;
+  journals.closed = std::make_unique<PlantJournal>(out_dir / kClosedJournal, "track", run);
+  journals.open = std::make_unique<PlantJournal>(out_dir / kOpenJournal, "track", run);
+  for (const PlantJournal* j : {journals.closed.get(), journals.open.get()}) {
+    if (!j->journal().note().empty()) std::cerr << "note: " << j->journal().note() << "\n";
+  }
+  if (journals.closed->journal().start() != EvaluationJournal::Start::kResumed) {
+    // A new journal: a result.json left in the folder is another run's (or predates journals).
+    std::error_code ignored;
+    fs::remove(out_dir / "result.json", ignored);
+  }
+  const int recorded = journals.closed->recorded() + journals.open->recorded();
+  if (recorded > 0 && log) {
+    *log << "resume:     " << recorded << " measurements recorded by an earlier run are replayed, "
+         << "not measured again\n";
+  }
+  return journals;
+}
+
 // Online adaptation, and the open loop on the same frames.
-std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan) {
+std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
+                                   const TrackJournals& journals) {
   MatcherPlant& plant = *plan.loop.plant;
   MatcherPlant& fixed_plant = *plan.fixed_plant;
+  plant.set_measurement_store(journals.closed.get());
+  fixed_plant.set_measurement_store(journals.open.get());
+  // SIGINT / SIGTERM: the frame being measured finishes and is journaled, no other starts.
+  plant.set_stop_flag(&StopFlag());
+  fixed_plant.set_stop_flag(&StopFlag());
   const int frame_count = static_cast<int>(plan.frames.size());
   const std::vector<double> x0 = plant.DefaultPoint();
   std::vector<FrameResult> results;
   std::optional<Progress> progress;
   if (options.progress) progress.emplace("track", frame_count, "frames");
-  std::vector<double> x = plan.loop.controller->Start(plant, x0);
-  for (int t = 0; t < frame_count; ++t) {
-    plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
-    fixed_plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
-    FrameResult r{plant.Evaluate(x), fixed_plant.Evaluate(x0)};
-    if (t + 1 < frame_count) x = plan.loop.controller->Step(r.closed.cost.value);
-    results.push_back(std::move(r));
-    if (progress) progress->Advance();
+  try {
+    std::vector<double> x = plan.loop.controller->Start(plant, x0);
+    for (int t = 0; t < frame_count; ++t) {
+      plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
+      fixed_plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
+      FrameResult r{plant.Evaluate(x), fixed_plant.Evaluate(x0)};
+      if (t + 1 < frame_count) x = plan.loop.controller->Step(r.closed.cost.value);
+      results.push_back(std::move(r));
+      if (progress) progress->Advance();
+    }
+  } catch (const Cancelled&) {
+    if (progress) progress->Finish();
+    ThrowIfStopRequested("track", std::to_string(results.size()) + " of " +
+                                      std::to_string(frame_count) + " frames are in " +
+                                      (fs::path(options.out) / kClosedJournal).string() +
+                                      "; run the same command again to resume (they are "
+                                      "replayed, not measured again)");
+    throw;
   }
+  plant.set_measurement_store(nullptr);
+  fixed_plant.set_measurement_store(nullptr);
   if (progress) progress->Finish();
   return results;
 }
@@ -311,8 +376,12 @@ TrackOutcome RunTrack(TrackOptions options, std::ostream* log) {
   Plan(&options, &plan);
   const fs::path out_dir(options.out);
   EnsureOutputDirectory(out_dir);
+  // Held until result.json is written: a second run into the folder fails at once.
+  const OutputLock lock(out_dir, "track");
+  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
   if (log) PrintPlan(options, plan, *log);
-  const std::vector<FrameResult> results = RunFrames(options, plan);
+  const TrackJournals journals = OpenJournals(options, plan, log);
+  const std::vector<FrameResult> results = RunFrames(options, plan, journals);
   TrackOutcome outcome;
   WriteTrackCsv(out_dir / "track.csv", plan.loop, results);
   outcome.written.push_back("track.csv");

@@ -3,12 +3,15 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "stereoloop/config.h"
 #include "stereoloop/error.h"
 #include "stereoloop/experiments/csv.h"
 #include "stereoloop/experiments/match_output.h"
+#include "stereoloop/experiments/output_lock.h"
 #include "stereoloop/experiments/plant_journal.h"
+#include "stereoloop/experiments/stop_request.h"
 #include "stereoloop/experiments/plot.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/ros2_yaml.h"
@@ -167,7 +170,23 @@ Summary Minimize(TunePlan& plan, const TuneOptions& options, PlantJournal* journ
     shown = plant.evaluations();
     return CallbackReturn::kContinue;
   };
-  Summary summary = plan.loop.controller->Minimize(plant, minimize);
+  // SIGINT / SIGTERM: the measurement in flight finishes and is journaled, then the controller
+  // ends with Cancelled; the rerun replays the journal along the controller's own path.
+  plant.set_stop_flag(&StopFlag());
+  Summary summary;
+  try {
+    summary = plan.loop.controller->Minimize(plant, minimize);
+  } catch (const Cancelled&) {
+    if (progress) progress->Finish();
+    ThrowIfStopRequested(
+        "tune", journal == nullptr
+                    ? "nothing is kept without --out"
+                    : std::to_string(journal->recorded() + journal->measured()) +
+                          " measurements are in " + journal->journal().path().string() +
+                          "; run the same command again to resume (they are replayed, not "
+                          "measured again)");
+    throw;
+  }
   if (progress) {
     progress->Advance(plant.evaluations() - shown);
     progress->Finish();
@@ -427,7 +446,13 @@ TuneOutcome RunTune(TuneOptions options, std::ostream* log) {
   if (!options.IsValid(&why)) throw UsageError(why);
   TunePlan plan;
   Plan(&options, &plan);
-  if (!options.out.empty()) EnsureOutputDirectory(options.out);
+  // Held until result.json is written: a second run into the folder fails at once.
+  std::optional<OutputLock> lock;
+  if (!options.out.empty()) {
+    EnsureOutputDirectory(options.out);
+    lock.emplace(options.out, "tune");
+    if (!lock->note().empty()) std::cerr << "note: " << lock->note() << "\n";
+  }
   if (log) PrintPlan(plan, options.loop.seed, *log);
   std::unique_ptr<PlantJournal> journal;
   if (!options.out.empty()) journal = OpenJournal(options, plan, log);

@@ -52,4 +52,17 @@ class ComputeError : public Error {
   using Error::Error;
 };
 
+// A run was stopped on request before it finished: a plant's stop flag was set (the CLI sets it
+// on SIGINT and SIGTERM). What the run finished is kept (its journal), and running it again
+// resumes. `signal` is the signal that asked, or 0 for a request from code; the CLI exits with
+// 128 + signal (130 for SIGINT, 143 for SIGTERM), or 1 for 0.
+class Cancelled : public Error {
+ public:
+  explicit Cancelled(const std::string& what, int signal = 0) : Error(what), signal_(signal) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_ = 0;
+};
+
 }  // namespace stereoloop

@@ -9,6 +9,7 @@
 // (tests, controller studies).
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <map>
@@ -132,6 +133,12 @@ class Plant {
   // default). Not owned; must outlive the plant's evaluations.
   void set_measurement_store(MeasurementStore* store) { store_ = store; }
 
+  // Stops the plant on request: once *stop is true, a point that would be measured throws
+  // Cancelled instead (memo and store hits are still served), so every controller's Minimize and
+  // Step end with Cancelled. Measurements already running finish and reach the store. Null (the
+  // default): never. Not owned; must outlive the plant's evaluations.
+  void set_stop_flag(const std::atomic<bool>* stop) { stop_ = stop; }
+
   // Keeps the trace and the memo (true, the default), or neither: then the plant's memory does
   // not grow with its evaluations (a sweep of a million distinct points whose measurements go to
   // a MeasurementStore), every point is measured even when it repeats one, and Evaluate /
@@ -163,6 +170,7 @@ class Plant {
   bool has_best_ = false;
   std::chrono::steady_clock::time_point start_;
   MeasurementStore* store_ = nullptr;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 // An analytic plant: cost(values) over actuators with a box and a lattice step each (0 = real).

@@ -65,7 +65,8 @@ class EvaluationJournal {
   const std::filesystem::path& path() const { return path_; }
 
   // Appends one record as a single line with one write(2). Safe to call from several threads at
-  // once (serialised by a mutex). Throws IoError when the write fails.
+  // once (serialised by a mutex). Throws IoError naming the journal when the write fails; a line
+  // written in part is cut off again, and every later Append throws the same error.
   void Append(const Json& record);
 
   // A double as JSON: a number when finite (nlohmann's dump round-trips doubles exactly), else
@@ -83,6 +84,7 @@ class EvaluationJournal {
   std::string fingerprint_;
   int fd_ = -1;
   std::mutex mutex_;
+  std::string write_error_;  // Set by the first failed Append.
 };
 
 // A metric value as a journal field, {"value": Number} plus "undefined": reason when it has one,

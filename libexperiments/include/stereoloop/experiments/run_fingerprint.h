@@ -2,6 +2,8 @@
 // determines a measurement of the scene.
 #pragma once
 
+#include <vector>
+
 #include "stereoloop/experiments/json_output.h"
 #include "stereoloop/experiments/scene_options.h"
 
@@ -12,5 +14,9 @@ namespace stereoloop::experiments {
 // the horopter, the ROI and the loader's data flags (frame, gt scale). Paths are left out: the
 // same data moved elsewhere is the same scene.
 Json SceneFingerprintJson(const SceneOptions& options, const Scene& scene);
+
+// The frames of a sequence as measured: per frame, FNV-1a hashes of the left and right images and
+// of the ground-truth disparity (null without one), in frame order.
+Json FramesFingerprintJson(const std::vector<StereoPair>& frames);
 
 }  // namespace stereoloop::experiments
