@@ -63,6 +63,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   fast_bm_parity_test.cc
   fuzz_regression_test.cc
   matcher_conformance_test.cc
+  operations_cli_test.cc
   reference_figures_test.cc
   registry_test.cc
   resume_cli_test.cc

@@ -34,6 +34,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include "stereoloop/controller.h"
 #include "stereoloop/error.h"
 #include "stereoloop/plant.h"
@@ -332,6 +334,32 @@ TEST_P(ControllerContract, CallbackStopsAndAborts) {
   const Summary a = MakeController(name, setting)->Minimize(*other, abort);
   EXPECT_EQ(a.termination, TerminationType::kUserFailure) << a.BriefReport();
   EXPECT_FALSE(a.message.empty());
+}
+
+// A stop request (the plant's stop flag, which the CLI sets on SIGINT / SIGTERM) ends Minimize
+// with Cancelled, however the controller drives the plant (one point at a time, batches, a
+// library's own loop): a controller must neither swallow it nor turn it into a summary, which
+// would make a stopped run look finished.
+TEST_P(ControllerContract, StopRequestEndsMinimizeWithCancelled) {
+  const std::string& name = GetParam();
+  const PlantCase& c = CaseNamed("plateau-2d");
+  const Setting setting = SettingFor(name, c);
+  const int budget = setting.budget > 0 ? setting.budget : c.budget;
+  // The request comes during the third measurement, as a signal would: in a batch, the points
+  // already running finish and the others are not measured.
+  std::atomic<bool> stop{false};
+  std::atomic<int> measured{0};
+  auto plant = std::make_unique<FunctionPlant>(
+      c.axes,
+      [&](const std::vector<double>& v) {
+        if (++measured == 3) stop = true;
+        return c.cost(v);
+      },
+      PlantBudget{budget, 0.0, 0});
+  plant->set_stop_flag(&stop);
+  EXPECT_THROW(MakeController(name, setting)->Minimize(*plant, MinimizeOptions{}), Cancelled);
+  EXPECT_GE(measured, 3);
+  EXPECT_LT(measured, budget);
 }
 
 TEST_P(ControllerContract, BadStartIsAFailureSummary) {
