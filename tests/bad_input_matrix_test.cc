@@ -105,7 +105,7 @@ const std::vector<const char*> kResults = {
     "metrics.json", "disparity.pfm", "result.json", "trace.csv",     "best_opencv.yaml",
     "sweep.csv",    "sweep.json",    "track.csv",   "results.jsonl", "summary.md"};
 
-const std::string kBm = " --matcher opencv-bm";
+const std::string kBmFlag = " --matcher opencv-bm";
 const std::string kPair = " --left " + std::string("@l") + " --right @r";
 
 // "@name" in a case stands for the input file `name`.
@@ -135,16 +135,16 @@ TEST_P(BadInputMatrix, FailsWithTheReasonAndLeavesNoResult) {
 }
 
 std::vector<Case> Cases() {
-  const std::string pair = kPair + kBm;
+  const std::string pair = kPair + kBmFlag;
   std::vector<Case> cases = {
       // ---- image files ----
-      {"MissingImage", "match --left @missing --right @r" + kBm, 1, "no such file"},
-      {"EmptyImage", "match --left @empty --right @r" + kBm, 1, "cannot read"},
-      {"TruncatedImage", "match --left @truncated --right @r" + kBm, 1, "damaged"},
-      {"TextAsImage", "match --left @text --right @r" + kBm, 1, "not an image"},
-      {"PairOfDifferentSizes", "match --left @l --right @taller" + kBm, 1, "equal size"},
-      {"OnePixelImages", "match --left @one --right @one" + kBm, 1, "smaller than the image"},
-      {"RightWithoutLeft", "match --right @r" + kBm, 2, "--right needs --left"},
+      {"MissingImage", "match --left @missing --right @r" + kBmFlag, 1, "no such file"},
+      {"EmptyImage", "match --left @empty --right @r" + kBmFlag, 1, "cannot read"},
+      {"TruncatedImage", "match --left @truncated --right @r" + kBmFlag, 1, "damaged"},
+      {"TextAsImage", "match --left @text --right @r" + kBmFlag, 1, "not an image"},
+      {"PairOfDifferentSizes", "match --left @l --right @taller" + kBmFlag, 1, "equal size"},
+      {"OnePixelImages", "match --left @one --right @one" + kBmFlag, 1, "smaller than the image"},
+      {"RightWithoutLeft", "match --right @r" + kBmFlag, 2, "--right needs --left"},
       {"SceneAndFiles", "match --scene synthetic" + pair, 2, "not both"},
       // ---- ground truth, masks, calibration ----
       {"GtOfAnotherSize", "match" + pair + " --gt @gt_small.pfm", 1, "same size"},
@@ -159,44 +159,44 @@ std::vector<Case> Cases() {
       {"MetresWithoutCamera", "match" + pair + " --horopter-m 1:2", 1, "camera model"},
       {"GtMetricWithoutGt", "match" + pair + " --metric gt-bad-2", 1, "needs ground truth"},
       // ---- scenes ----
-      {"NoSuchSceneFolder", "match --scene /no/such/folder" + kBm, 1, "neither a scene source"},
-      {"SceneSpecOutOfDomain", "match --scene synthetic:width=-5" + kBm, 1, "width"},
-      {"SceneSpecUnknownKey", "match --scene synthetic:nosuch=1" + kBm, 1, "unknown option"},
+      {"NoSuchSceneFolder", "match --scene /no/such/folder" + kBmFlag, 1, "neither a scene source"},
+      {"SceneSpecOutOfDomain", "match --scene synthetic:width=-5" + kBmFlag, 1, "width"},
+      {"SceneSpecUnknownKey", "match --scene synthetic:nosuch=1" + kBmFlag, 1, "unknown option"},
       // ---- options ----
-      {"UnknownFlag", "match --scene synthetic" + kBm + " --nosuch", 2, "--nosuch"},
+      {"UnknownFlag", "match --scene synthetic" + kBmFlag + " --nosuch", 2, "--nosuch"},
       {"UnknownMatcher", "match --scene synthetic --matcher nosuch", 1, "unknown matcher"},
       {"NoMatcher", "match --scene synthetic", 2, "no matcher"},
-      {"UnknownParameter", "match --scene synthetic" + kBm + " --set nosuch=1", 1,
+      {"UnknownParameter", "match --scene synthetic" + kBmFlag + " --set nosuch=1", 1,
        "unknown parameter 'nosuch'"},
-      {"MalformedSet", "match --scene synthetic" + kBm + " --set blockSize", 2, "NAME=VALUE"},
-      {"ParameterOutOfDomain", "match --scene synthetic" + kBm + " --set blockSize=4", 1,
+      {"MalformedSet", "match --scene synthetic" + kBmFlag + " --set blockSize", 2, "NAME=VALUE"},
+      {"ParameterOutOfDomain", "match --scene synthetic" + kBmFlag + " --set blockSize=4", 1,
        "must be odd"},
-      {"ParameterNotANumber", "match --scene synthetic" + kBm + " --set blockSize=big", 1,
+      {"ParameterNotANumber", "match --scene synthetic" + kBmFlag + " --set blockSize=big", 1,
        "blockSize"},
-      {"NumDisparitiesNotMultiple", "match --scene synthetic" + kBm + " --set numDisparities=200",
+      {"NumDisparitiesNotMultiple", "match --scene synthetic" + kBmFlag + " --set numDisparities=200",
        1, "multiple of 16"},
-      {"HoropterReversed", "match --scene synthetic" + kBm + " --horopter-px 10:5", 2,
+      {"HoropterReversed", "match --scene synthetic" + kBmFlag + " --horopter-px 10:5", 2,
        "smaller than the maximum"},
-      {"TwoHoropters", "match --scene synthetic" + kBm + " --horopter-px 5:10 --horopter-m 1:2", 2,
+      {"TwoHoropters", "match --scene synthetic" + kBmFlag + " --horopter-px 5:10 --horopter-m 1:2", 2,
        "at most one"},
       {"RoiOutsideTheImage", "match" + pair + " --roi 0,0,200,200", 1, "does not lie inside"},
-      {"UnknownMetric", "match --scene synthetic" + kBm + " --metric nosuch", 1,
+      {"UnknownMetric", "match --scene synthetic" + kBmFlag + " --metric nosuch", 1,
        "unknown metric 'nosuch'"},
-      {"SweepMalformedActuator", "sweep --scene synthetic" + kBm + " --actuator uniquenessRatio=9",
+      {"SweepMalformedActuator", "sweep --scene synthetic" + kBmFlag + " --actuator uniquenessRatio=9",
        2, "--actuator"},
-      {"SweepReversedBox", "sweep --scene synthetic" + kBm + " --actuator uniquenessRatio=10:5", 1,
+      {"SweepReversedBox", "sweep --scene synthetic" + kBmFlag + " --actuator uniquenessRatio=10:5", 1,
        "LO must not exceed HI"},
-      {"SweepZeroStep", "sweep --scene synthetic" + kBm + " --actuator uniquenessRatio=0:10:0", 1,
+      {"SweepZeroStep", "sweep --scene synthetic" + kBmFlag + " --actuator uniquenessRatio=0:10:0", 1,
        "STEP must be > 0"},
-      {"TuneUnknownController", "tune --scene synthetic" + kBm + " --controller nosuch", 1,
+      {"TuneUnknownController", "tune --scene synthetic" + kBmFlag + " --controller nosuch", 1,
        "unknown controller"},
-      {"TuneBudgetZero", "tune --scene synthetic" + kBm + " --budget 0", 2, "--budget"},
-      {"TuneMalformedObjective", "tune --scene synthetic" + kBm + " --objective '2*'", 2,
+      {"TuneBudgetZero", "tune --scene synthetic" + kBmFlag + " --budget 0", 2, "--budget"},
+      {"TuneMalformedObjective", "tune --scene synthetic" + kBmFlag + " --objective '2*'", 2,
        "--objective"},
       {"TrackOfflineController",
-       "track --scene synthetic" + kBm + " --controller nlopt:LN_SBPLX --schedule frames=3", 1,
+       "track --scene synthetic" + kBmFlag + " --controller nlopt:LN_SBPLX --schedule frames=3", 1,
        "no online mode"},
-      {"TrackBadSchedule", "track --scene synthetic" + kBm + " --schedule frames=0", 2, "frames"},
+      {"TrackBadSchedule", "track --scene synthetic" + kBmFlag + " --schedule frames=0", 2, "frames"},
       // ---- config files ----
       {"ConfigMissing", "match --scene synthetic --config @nosuch.yaml", 1, "nosuch.yaml"},
       {"ConfigUnknownKey", "match --scene synthetic --config @config_unknown.yaml", 1, "paramters"},

@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "stereoloop/io.h"
+#include "loop_cli_test_util.h"
 #include "test_util.h"
 
 namespace fs = std::filesystem;
@@ -27,20 +28,13 @@ namespace {
 
 // Small enough that a match takes a few milliseconds; the synthetic scene keeps its exact GT and
 // camera at any size.
-constexpr const char* kScene = "--scene synthetic:width=160,height=120";
 // A search range and block that fit a 160 px wide image.
-constexpr const char* kBm = "--matcher opencv-bm --set numDisparities=32 --set blockSize=11";
 
 std::string Quote(const fs::path& p) {
   std::string quoted = "'";
   quoted += p.string();
   quoted += "'";
   return quoted;
-}
-
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadAll(path)); }

@@ -45,12 +45,6 @@ oracle: {metric: gt-bad-2, max_points: 40}
 )";
 constexpr int kTinyJobs = 12;
 
-fs::path WriteFile(const fs::path& dir, const std::string& name, const std::string& text) {
-  fs::create_directories(dir);
-  std::ofstream(dir / name) << text;
-  return dir / name;
-}
-
 CommandResult Compare(const std::string& args) { return RunCli("compare " + args); }
 
 // The JSON lines of a file, with wall times removed (the only fields that differ between runs).

@@ -17,7 +17,6 @@ using ::testing::HasSubstr;
 namespace stereoloop::testing {
 namespace {
 
-constexpr const char* kScene = "--scene synthetic:width=160,height=120";
 constexpr const char* kLoop =
     "--matcher opencv-bm --set numDisparities=32 --set blockSize=11 --set uniquenessRatio=15 "
     "--actuator uniquenessRatio=0:60 --controller es --option preset=paper --budget 10 "

@@ -1,6 +1,8 @@
-// Helpers for the end-to-end tests of `tune` and `track`: reading their result files.
+// Helpers for the end-to-end tests (and the unit tests that read files): the small scene and BM
+// flags most CLI tests use, writing and reading files, journals, CSV tables.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -13,6 +15,18 @@ namespace stereoloop::testing {
 
 inline std::string Quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
 
+// A 160x120 synthetic scene and OpenCV BM on it: fast enough for a CLI test to run many times.
+inline constexpr const char* kScene = "--scene synthetic:width=160,height=120";
+inline constexpr const char* kBm = "--matcher opencv-bm --set numDisparities=32 --set blockSize=11";
+
+// Writes `text` to DIR/NAME (creating DIR) and returns the path.
+inline std::filesystem::path WriteFile(const std::filesystem::path& dir, const std::string& name,
+                                       const std::string& text) {
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / name) << text;
+  return dir / name;
+}
+
 inline std::string ReadAll(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -20,6 +34,15 @@ inline std::string ReadAll(const std::filesystem::path& path) {
 
 inline nlohmann::json ReadJson(const std::filesystem::path& path) {
   return nlohmann::json::parse(ReadAll(path));
+}
+
+// The records of a checkpoint journal: its complete lines but the header (a torn last line has
+// no newline and is not counted).
+inline int JournalRecords(const std::filesystem::path& journal) {
+  if (!std::filesystem::exists(journal)) return 0;
+  const std::string text = ReadAll(journal);
+  const auto lines = static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+  return lines > 0 ? lines - 1 : 0;
 }
 
 // A CSV file (RFC 4180: quoted fields may hold commas, doubled quotes and newlines) as rows of

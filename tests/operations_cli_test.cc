@@ -105,11 +105,6 @@ std::vector<std::string> Lines(const fs::path& path) {
   return lines;
 }
 
-// Records of a journal (its lines but the header).
-int JournalRecords(const fs::path& journal) {
-  return std::max(0, static_cast<int>(Lines(journal).size()) - 1);
-}
-
 // A journal is intact when every line is whole (ends with its newline) and parses as a JSON
 // object.
 ::testing::AssertionResult JournalIntact(const fs::path& journal) {
@@ -158,34 +153,29 @@ int JobRecords(const fs::path& jobs) {
   return n;
 }
 
-fs::path WriteFile(const fs::path& dir, const std::string& name, const std::string& text) {
-  std::ofstream(dir / name) << text;
-  return dir / name;
-}
-
 // ---- the runs ---------------------------------------------------------------------------------
 
 // 31 x 14 = 434 points of BM on a 240x180 synthetic pair on two threads: about 2 s.
-const std::string kSweep =
+const std::string kLongSweep =
     "sweep --scene synthetic:width=240,height=180,seed=4 --matcher opencv-bm "
     "--set numDisparities=32 --actuator uniquenessRatio=0:30 --actuator blockSize=5:31 "
     "--metric gt-bad-2 --metric p8-entropy --metric density --threads 2 --no-plot";
-constexpr int kSweepPoints = 31 * 14;
+constexpr int kLongSweepPoints = 31 * 14;
 
 // es, 60 measurements of about 15 ms.
-const std::string kTune =
+const std::string kLongTune =
     "tune --scene synthetic:width=320,height=240,seed=3 --matcher opencv-bm "
     "--set numDisparities=32 --actuator uniquenessRatio=0:40 --actuator blockSize=5:25 "
     "--objective outlier-fraction+lr-consistency --controller es --budget 60 --no-plot";
 
 // 80 frames of two BM runs each.
-const std::string kTrack =
+const std::string kLongTrack =
     "track --scene synthetic:width=240,height=180,seed=2 --matcher opencv-bm "
     "--set numDisparities=32 --controller es --schedule frames=80,exposure=1:0.5 --no-plot";
-constexpr int kTrackFrames = 80;
+constexpr int kLongTrackFrames = 80;
 
 // About 20 jobs of a few tenths of a second, one at a time.
-constexpr const char* kExperiment = R"(name: slow
+constexpr const char* kSlowExperiment = R"(name: slow
 scenes:
   - synthetic:width=320,height=240,seed=1
   - synthetic:width=320,height=240,seed=2
@@ -262,10 +252,10 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(OutputLockTest, ASecondSweepFailsWhileTheFirstRunsAndAKilledOnesFolderIsTakenOver) {
   const fs::path dir = MakeTempDir("lock-sweep");
   const fs::path out = dir / "out";
-  Child first(kSweep + " --out " + Quote(out), dir / "first.log");
+  Child first(kLongSweep + " --out " + Quote(out), dir / "first.log");
   ASSERT_TRUE(WaitFor(first, [&] { return JournalRecords(out / "sweep.journal.jsonl"); }, 5))
       << first.Output();
-  const CommandResult second = RunCli(kSweep + " --out " + Quote(out));
+  const CommandResult second = RunCli(kLongSweep + " --out " + Quote(out));
   EXPECT_EQ(second.exit_code, 1) << second.output;
   EXPECT_THAT(second.output, HasSubstr("is in use by process " + std::to_string(first.pid()) +
                                        " (stereoloop sweep on "));
@@ -274,7 +264,7 @@ TEST(OutputLockTest, ASecondSweepFailsWhileTheFirstRunsAndAKilledOnesFolderIsTak
   first.Signal(SIGKILL);
   EXPECT_EQ(first.Wait(), 128 + SIGKILL);
   ASSERT_TRUE(fs::exists(out / experiments::OutputLock::kFileName));
-  const CommandResult third = RunCli(kSweep + " --out " + Quote(out));
+  const CommandResult third = RunCli(kLongSweep + " --out " + Quote(out));
   EXPECT_EQ(third.exit_code, 0) << third.output;
   EXPECT_THAT(third.output, HasSubstr("note: took over '" + out.string() + "' from process " +
                                       std::to_string(first.pid()) + " (stereoloop sweep on "));
@@ -288,10 +278,10 @@ TEST(OutputLockTest, ASecondSweepFailsWhileTheFirstRunsAndAKilledOnesFolderIsTak
 TEST(StopSignalTest, SweepStopsOnSigintWithAWholeJournalAndResumes) {
   const fs::path dir = MakeTempDir("stop-sweep");
   const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kSweep + " --out " + Quote(reference)).exit_code, 0);
+  ASSERT_EQ(RunCli(kLongSweep + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "sweep.journal.jsonl";
-  Child run(kSweep + " --out " + Quote(out), dir / "run.log");
+  Child run(kLongSweep + " --out " + Quote(out), dir / "run.log");
   ASSERT_TRUE(WaitFor(run, [&] { return JournalRecords(journal); }, 10)) << run.Output();
   run.Signal(SIGINT);
   EXPECT_EQ(run.Wait(), 130) << run.Output();
@@ -299,28 +289,28 @@ TEST(StopSignalTest, SweepStopsOnSigintWithAWholeJournalAndResumes) {
   EXPECT_THAT(said, HasSubstr("stereoloop: stopping after the evaluations in progress"));
   EXPECT_THAT(said, HasSubstr("stereoloop: stopped: sweep stopped by SIGINT; "));
   const int kept = JournalRecords(journal);
-  EXPECT_THAT(said, HasSubstr(std::to_string(kept) + " of " + std::to_string(kSweepPoints) +
+  EXPECT_THAT(said, HasSubstr(std::to_string(kept) + " of " + std::to_string(kLongSweepPoints) +
                               " points are in " + journal.string() +
                               "; run the same command again to evaluate the other " +
-                              std::to_string(kSweepPoints - kept)));
-  EXPECT_LT(kept, kSweepPoints);
+                              std::to_string(kLongSweepPoints - kept)));
+  EXPECT_LT(kept, kLongSweepPoints);
   EXPECT_TRUE(JournalIntact(journal));
   EXPECT_THAT(Leftovers(out, {"sweep.csv", "sweep.json", "sweep.png"}), ::testing::IsEmpty());
 
-  const CommandResult rerun = RunCli(kSweep + " --out " + Quote(out));
+  const CommandResult rerun = RunCli(kLongSweep + " --out " + Quote(out));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resumed:  " + std::to_string(kept) + " of " +
-                                      std::to_string(kSweepPoints) + " points"));
+                                      std::to_string(kLongSweepPoints) + " points"));
   EXPECT_EQ(ReadAll(out / "sweep.csv"), ReadAll(reference / "sweep.csv"));
 }
 
 TEST(StopSignalTest, TuneStopsOnSigtermAndTheRerunReplaysTheJournal) {
   const fs::path dir = MakeTempDir("stop-tune");
   const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kTune + " --out " + Quote(reference)).exit_code, 0);
+  ASSERT_EQ(RunCli(kLongTune + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "tune.journal.jsonl";
-  Child run(kTune + " --out " + Quote(out), dir / "run.log");
+  Child run(kLongTune + " --out " + Quote(out), dir / "run.log");
   ASSERT_TRUE(WaitFor(run, [&] { return JournalRecords(journal); }, 8)) << run.Output();
   run.Signal(SIGTERM);
   EXPECT_EQ(run.Wait(), 143) << run.Output();
@@ -332,7 +322,7 @@ TEST(StopSignalTest, TuneStopsOnSigtermAndTheRerunReplaysTheJournal) {
   EXPECT_THAT(Leftovers(out, {"result.json", "trace.csv", "best_config.yaml"}),
               ::testing::IsEmpty());
 
-  const CommandResult rerun = RunCli(kTune + " --out " + Quote(out));
+  const CommandResult rerun = RunCli(kLongTune + " --out " + Quote(out));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resumed:    " + std::to_string(kept) + " of "));
   nlohmann::json a = ReadJson(out / "result.json");
@@ -345,31 +335,31 @@ TEST(StopSignalTest, TuneStopsOnSigtermAndTheRerunReplaysTheJournal) {
 TEST(StopSignalTest, TrackStopsOnSigintAndTheRerunReplaysTheFramesItHad) {
   const fs::path dir = MakeTempDir("stop-track");
   const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kTrack + " --out " + Quote(reference)).exit_code, 0);
+  ASSERT_EQ(RunCli(kLongTrack + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "track.journal.jsonl";
-  Child run(kTrack + " --out " + Quote(out), dir / "run.log");
+  Child run(kLongTrack + " --out " + Quote(out), dir / "run.log");
   ASSERT_TRUE(WaitFor(run, [&] { return JournalRecords(journal); }, 5)) << run.Output();
   run.Signal(SIGINT);
   EXPECT_EQ(run.Wait(), 130) << run.Output();
   EXPECT_THAT(run.Output(), HasSubstr("stereoloop: stopped: track stopped by SIGINT; "));
-  EXPECT_THAT(run.Output(), HasSubstr(" of " + std::to_string(kTrackFrames) + " frames are in " +
+  EXPECT_THAT(run.Output(), HasSubstr(" of " + std::to_string(kLongTrackFrames) + " frames are in " +
                                       journal.string()));
   EXPECT_TRUE(JournalIntact(journal));
   EXPECT_TRUE(JournalIntact(out / "track.open-loop.journal.jsonl"));
-  EXPECT_LT(JournalRecords(journal), kTrackFrames);
+  EXPECT_LT(JournalRecords(journal), kLongTrackFrames);
   EXPECT_THAT(Leftovers(out, {"result.json", "track.csv"}), ::testing::IsEmpty());
 
-  const CommandResult rerun = RunCli(kTrack + " --out " + Quote(out));
+  const CommandResult rerun = RunCli(kLongTrack + " --out " + Quote(out));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resume:     "));
-  EXPECT_EQ(JournalRecords(journal), kTrackFrames);
+  EXPECT_EQ(JournalRecords(journal), kLongTrackFrames);
   EXPECT_EQ(ReadAll(out / "track.csv"), ReadAll(reference / "track.csv"));
 }
 
 TEST(StopSignalTest, CompareStopsOnSigtermKeepingTheFinishedJobs) {
   const fs::path dir = MakeTempDir("stop-compare");
-  const fs::path file = WriteFile(dir, "slow.yaml", kExperiment);
+  const fs::path file = WriteFile(dir, "slow.yaml", kSlowExperiment);
   const fs::path out = dir / "out";
   const std::string compare = "compare " + Quote(file) + " --jobs 1 --no-plot --out " + Quote(out);
   Child run(compare, dir / "run.log");
@@ -393,7 +383,7 @@ TEST(StopSignalTest, ASecondSignalStopsAtOnceAndTheJournalIsStillWhole) {
   const fs::path dir = MakeTempDir("stop-twice");
   const fs::path out = dir / "out";
   const fs::path journal = out / "sweep.journal.jsonl";
-  Child run(kSweep + " --out " + Quote(out), dir / "run.log");
+  Child run(kLongSweep + " --out " + Quote(out), dir / "run.log");
   ASSERT_TRUE(WaitFor(run, [&] { return JournalRecords(journal); }, 10)) << run.Output();
   run.Signal(SIGINT);
   run.Signal(SIGINT);
@@ -411,7 +401,7 @@ TEST(WriteErrorTest, AJournalThatReachesTheFileSizeLimitStopsTheSweepAndStaysWho
   const fs::path out = dir / "out";
   const fs::path journal = out / "sweep.journal.jsonl";
   // About 50 of the 434 records fit in 8 KiB.
-  Child run(kSweep + " --out " + Quote(out), dir / "run.log", 8192);
+  Child run(kLongSweep + " --out " + Quote(out), dir / "run.log", 8192);
   EXPECT_EQ(run.Wait(), 1) << run.Output();
   EXPECT_THAT(run.Output(), HasSubstr("stereoloop: error: cannot append to journal '" +
                                       journal.string() + "': File too large"));
@@ -419,14 +409,14 @@ TEST(WriteErrorTest, AJournalThatReachesTheFileSizeLimitStopsTheSweepAndStaysWho
   EXPECT_TRUE(JournalIntact(journal));
   const int kept = JournalRecords(journal);
   EXPECT_GT(kept, 0);
-  EXPECT_LT(kept, kSweepPoints);
+  EXPECT_LT(kept, kLongSweepPoints);
   EXPECT_LE(fs::file_size(journal), 8192u);
   EXPECT_THAT(Leftovers(out, {"sweep.csv", "sweep.json"}), ::testing::IsEmpty());
   // With room again, the same command resumes from the whole records.
-  const CommandResult rerun = RunCli(kSweep + " --out " + Quote(out));
+  const CommandResult rerun = RunCli(kLongSweep + " --out " + Quote(out));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resumed:  " + std::to_string(kept) + " of "));
-  EXPECT_EQ(JournalRecords(journal), kSweepPoints);
+  EXPECT_EQ(JournalRecords(journal), kLongSweepPoints);
 }
 
 TEST(WriteErrorTest, AResultFileThatCannotBeWrittenIsNamedAndLeavesNoTornFile) {
@@ -453,7 +443,7 @@ TEST(WriteErrorTest, AResultFileThatCannotBeWrittenIsNamedAndLeavesNoTornFile) {
 
 TEST(WriteErrorTest, AReportPastTheFileSizeLimitStopsCompareAndKeepsTheJobRecords) {
   const fs::path dir = MakeTempDir("fsize-compare");
-  const fs::path file = WriteFile(dir, "slow.yaml", kExperiment);
+  const fs::path file = WriteFile(dir, "slow.yaml", kSlowExperiment);
   const fs::path out = dir / "out";
   const std::string compare = "compare " + Quote(file) + " --jobs 2 --no-plot --out " + Quote(out);
   // 16 KiB: room for experiment.json and every job record (about 11 KiB at most), not for

@@ -26,13 +26,6 @@ using ::testing::Not;
 namespace stereoloop::testing {
 namespace {
 
-// Records in a journal: its complete lines but the header (a torn last line has no newline).
-int JournalRecords(const fs::path& journal) {
-  if (!fs::exists(journal)) return 0;
-  const std::string text = ReadAll(journal);
-  return std::max(0, static_cast<int>(std::count(text.begin(), text.end(), '\n')) - 1);
-}
-
 // Starts `stereoloop ARGS` in the background, waits until `journal` holds `after` records, then
 // SIGKILLs it and waits until it is gone. False if the run ended before the kill. The polling
 // uses kill(2) and a small file read, not a shell per check, to leave the CPU to the run.

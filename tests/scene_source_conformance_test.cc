@@ -170,13 +170,13 @@ std::vector<std::string> FolderSourceNames() {
   return names;
 }
 
-std::string TestName(const std::string& s) {
+std::string SourceTestName(const std::string& s) {
   std::string out;
   for (char ch : s) out += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
   return out;
 }
 
-std::unique_ptr<SceneSource> Create(const std::string& name) {
+std::unique_ptr<SceneSource> CreateSource(const std::string& name) {
   return SceneRegistry::Instance().Create(name);
 }
 
@@ -189,7 +189,7 @@ SceneRequest FolderRequest(const fs::path& dir, std::optional<double> gt_scale =
 
 // The what() of the exception `fn` throws, which must be of type E; fails the test otherwise.
 template <class E>
-std::string MessageOf(const std::function<void()>& fn) {
+std::string SourceMessageOf(const std::function<void()>& fn) {
   try {
     fn();
   } catch (const E& e) {
@@ -278,7 +278,7 @@ class FolderSourceContract : public ::testing::TestWithParam<std::string>,
     MakeRoot();
     layout_ = LayoutOf(GetParam());
     ASSERT_NE(layout_, nullptr);
-    source_ = Create(GetParam());
+    source_ = CreateSource(GetParam());
   }
   void TearDown() override { RemoveRoot(); }
 
@@ -286,10 +286,10 @@ class FolderSourceContract : public ::testing::TestWithParam<std::string>,
   // LoadScene("NAME:dir").
   void ExpectRejected(const fs::path& dir, const fs::path& named, const std::string& what) {
     SCOPED_TRACE(what);
-    const std::string direct = MessageOf<Error>([&] { source_->Load(FolderRequest(dir)); });
+    const std::string direct = SourceMessageOf<Error>([&] { source_->Load(FolderRequest(dir)); });
     EXPECT_THAT(direct, HasSubstr(named.string()));
     const std::string spec = GetParam() + ":" + dir.string();
-    const std::string through = MessageOf<Error>([&] { LoadScene(spec); });
+    const std::string through = SourceMessageOf<Error>([&] { LoadScene(spec); });
     EXPECT_THAT(through, HasSubstr(named.string()));
   }
 
@@ -307,7 +307,7 @@ TEST_P(SceneSourceContract, IsKnownToThisSuite) {
 }
 
 TEST_P(SceneSourceContract, DetectIsFalseOnEmptyAndMissingFolders) {
-  const auto source = Create(GetParam());
+  const auto source = CreateSource(GetParam());
   fs::create_directories(root_ / "empty");
   EXPECT_FALSE(source->Detect(root_ / "empty"));
   EXPECT_FALSE(source->Detect(root_ / "nowhere"));
@@ -318,7 +318,7 @@ TEST_P(SceneSourceContract, DetectIsFalseOnEmptyAndMissingFolders) {
 }
 
 TEST_P(SceneSourceContract, ClaimsOnlyItsOwnSharedDataFolders) {
-  const auto source = Create(GetParam());
+  const auto source = CreateSource(GetParam());
   int owned = 0;
   for (const FolderLayout& layout : Layouts()) {
     for (const std::string& folder : layout.shared) {
@@ -331,7 +331,7 @@ TEST_P(SceneSourceContract, ClaimsOnlyItsOwnSharedDataFolders) {
 }
 
 TEST_P(SceneSourceContract, OtherSourcesLayoutsAreNotDetected) {
-  const auto source = Create(GetParam());
+  const auto source = CreateSource(GetParam());
   for (const FolderLayout& layout : Layouts()) {
     const fs::path dir = MakeFolder(layout, "layout-" + layout.source);
     EXPECT_EQ(source->Detect(dir), layout.source == GetParam()) << layout.source << " layout";
@@ -339,7 +339,7 @@ TEST_P(SceneSourceContract, OtherSourcesLayoutsAreNotDetected) {
 }
 
 TEST_P(SceneSourceContract, LoadedPairsPassValidate) {
-  const auto source = Create(GetParam());
+  const auto source = CreateSource(GetParam());
   std::vector<std::pair<std::string, StereoPair>> pairs;
   if (const FolderLayout* layout = LayoutOf(GetParam())) {
     pairs.emplace_back("generated, no GT",
@@ -372,7 +372,7 @@ TEST_P(SceneSourceContract, LoadedPairsPassValidate) {
 }
 
 TEST_P(SceneSourceContract, BadGtScaleOverridesAreRejected) {
-  const auto source = Create(GetParam());
+  const auto source = CreateSource(GetParam());
   const FolderLayout* layout = LayoutOf(GetParam());
   const fs::path dir = layout != nullptr ? MakeFolder(*layout, "gt") : fs::path();
   const double inf = std::numeric_limits<double>::infinity();
@@ -381,14 +381,14 @@ TEST_P(SceneSourceContract, BadGtScaleOverridesAreRejected) {
   for (double scale : bad) {
     SCOPED_TRACE("gt_scale = " + std::to_string(scale));
     const std::string m =
-        MessageOf<InvalidArgument>([&] { source->Load(FolderRequest(dir, scale)); });
+        SourceMessageOf<InvalidArgument>([&] { source->Load(FolderRequest(dir, scale)); });
     EXPECT_THAT(m, HasSubstr("gt-scale"));
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Every, SceneSourceContract, ::testing::ValuesIn(SourceNames()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
-                           return TestName(info.param);
+                           return SourceTestName(info.param);
                          });
 
 // ---- every source that reads folders ---------------------------------------------------------
@@ -396,7 +396,7 @@ INSTANTIATE_TEST_SUITE_P(Every, SceneSourceContract, ::testing::ValuesIn(SourceN
 TEST_P(FolderSourceContract, AMissingFolderIsRejectedNamingIt) {
   const fs::path dir = root_ / "nowhere";
   ExpectRejected(dir, dir, "missing folder");
-  EXPECT_THAT(MessageOf<IoError>([&] { source_->Load(FolderRequest(dir)); }),
+  EXPECT_THAT(SourceMessageOf<IoError>([&] { source_->Load(FolderRequest(dir)); }),
               HasSubstr("no such folder"));
 }
 
@@ -430,7 +430,7 @@ TEST_P(FolderSourceContract, AViewThatIsNotAnImageIsRejectedNamingTheFile) {
 TEST_P(FolderSourceContract, ViewsOfDifferentSizesAreRejectedNamingAFileAndTheSizes) {
   const fs::path dir = MakeFolder(*layout_, "sizes", true, cv::Size(400, 40));
   ExpectRejected(dir, dir, "views of different sizes");
-  const std::string m = MessageOf<IoError>([&] { source_->Load(FolderRequest(dir)); });
+  const std::string m = SourceMessageOf<IoError>([&] { source_->Load(FolderRequest(dir)); });
   EXPECT_THAT(m, HasSubstr("400x40"));
   EXPECT_THAT(m, HasSubstr("420x40"));
   EXPECT_TRUE(m.find((dir / layout_->right).string()) != std::string::npos ||
@@ -514,7 +514,7 @@ TEST_P(FolderSourceContract, TheSharedScenesDefaultGtHasAPlausibleRange) {
 
 INSTANTIATE_TEST_SUITE_P(Every, FolderSourceContract, ::testing::ValuesIn(FolderSourceNames()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
-                           return TestName(info.param);
+                           return SourceTestName(info.param);
                          });
 
 TEST(SceneSourceConformanceTest, EveryBuiltInSourceIsRegistered) {

@@ -17,8 +17,6 @@ using ::testing::Not;
 namespace stereoloop::testing {
 namespace {
 
-constexpr const char* kScene = "--scene synthetic:width=160,height=120";
-constexpr const char* kBm = "--matcher opencv-bm --set numDisparities=32 --set blockSize=11";
 
 CommandResult Track(const std::string& args, const fs::path& out) {
   return RunCli("track " + args + " --out " + Quote(out));

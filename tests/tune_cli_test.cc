@@ -25,8 +25,6 @@ namespace {
 
 // Small enough that one match takes a few milliseconds; the synthetic scene has exact GT and a
 // camera at any size.
-constexpr const char* kScene = "--scene synthetic:width=160,height=120";
-constexpr const char* kBm = "--matcher opencv-bm --set numDisparities=32 --set blockSize=11";
 constexpr const char* kSgbm =
     "--matcher opencv-sgbm --set numDisparities=32 --set blockSize=5 --set P1=200 --set P2=800";
 

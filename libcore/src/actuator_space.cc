@@ -40,7 +40,7 @@ ActuatorText Split(const std::string& text) {
   return out;
 }
 
-std::string Where(const std::string& text) { return "--actuator '" + text + "': "; }
+std::string InActuator(const std::string& text) { return "--actuator '" + text + "': "; }
 
 std::string KnownNames(const ParameterSpec& spec) {
   std::string out;
@@ -64,7 +64,7 @@ std::string FormatCount(double n) {
 Actuator ParseBox(const std::string& text, const ParameterSpec& spec) {
   const ActuatorText t = Split(text);
   if (t.name.empty()) {
-    throw InvalidArgument(Where(text) + "expected NAME or NAME=LO:HI, e.g. uniquenessRatio=0:60");
+    throw InvalidArgument(InActuator(text) + "expected NAME or NAME=LO:HI, e.g. uniquenessRatio=0:60");
   }
   const Parameter& p = spec.Get(t.name);
   Actuator a;
@@ -73,18 +73,18 @@ Actuator ParseBox(const std::string& text, const ParameterSpec& spec) {
   a.hi = p.hi;
   if (t.has_box) {
     if (t.fields.size() != 2) {
-      throw InvalidArgument(Where(text) + "the box must be LO:HI, e.g. " + a.name + "=" +
+      throw InvalidArgument(InActuator(text) + "the box must be LO:HI, e.g. " + a.name + "=" +
                             p.Format(p.lo) + ":" + p.Format(p.hi));
     }
     try {
       a.lo = p.Parse(t.fields[0]);
       a.hi = p.Parse(t.fields[1]);
     } catch (const InvalidArgument& e) {
-      throw InvalidArgument(Where(text) + e.what());
+      throw InvalidArgument(InActuator(text) + e.what());
     }
   }
   if (!(a.lo < a.hi)) {
-    throw InvalidArgument(Where(text) + "the box " + p.Format(a.lo) + ":" + p.Format(a.hi) +
+    throw InvalidArgument(InActuator(text) + "the box " + p.Format(a.lo) + ":" + p.Format(a.hi) +
                           " is empty or a single value; give LO < HI (to fix a parameter, use " +
                           "--set " + a.name + "=VALUE)");
   }
@@ -97,10 +97,10 @@ Actuator ParseGrid(const std::string& text, const ParameterSpec& spec) {
   const ActuatorText t = Split(text);
   const Parameter* p = spec.Find(t.name);
   if (p == nullptr) {
-    throw NotFound(Where(text) + "unknown parameter '" + t.name + "' (known: " + KnownNames(spec) +
+    throw NotFound(InActuator(text) + "unknown parameter '" + t.name + "' (known: " + KnownNames(spec) +
                    ")");
   }
-  const std::string where = Where(text);
+  const std::string where = InActuator(text);
   Actuator a;
   a.name = t.name;
   try {
@@ -162,7 +162,7 @@ bool ActuatorSpace::CheckSyntax(const std::string& text, ActuatorForm form, std:
         !t.name.empty() &&
         (!t.has_box || (t.fields.size() == 2 && !t.fields[0].empty() && !t.fields[1].empty()));
     if (ok) return true;
-    if (error) *error = Where(text) + "expected NAME or NAME=LO:HI, e.g. uniquenessRatio=0:60";
+    if (error) *error = InActuator(text) + "expected NAME or NAME=LO:HI, e.g. uniquenessRatio=0:60";
     return false;
   }
   if (!t.has_box || t.name.empty()) {
@@ -175,7 +175,7 @@ bool ActuatorSpace::CheckSyntax(const std::string& text, ActuatorForm form, std:
   }
   if (why.empty()) return true;
   if (error) {
-    *error = Where(text) + why + " (expected NAME=LO:HI[:STEP], e.g. uniquenessRatio=0:30:5)";
+    *error = InActuator(text) + why + " (expected NAME=LO:HI[:STEP], e.g. uniquenessRatio=0:30:5)";
   }
   return false;
 }

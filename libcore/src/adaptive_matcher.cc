@@ -23,7 +23,7 @@ double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-std::string Where(const std::string& key) { return "AdaptiveMatcher: key '" + key + "': "; }
+std::string AtKey(const std::string& key) { return "AdaptiveMatcher: key '" + key + "': "; }
 
 }  // namespace
 
@@ -47,7 +47,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   try {
     request = PrepareLoop(loop_spec, adaptive ? LoopMode::kOnline : LoopMode::kOffline);
   } catch (const InvalidArgument& e) {
-    throw InvalidArgument(Where("controller") + e.what() + "; or set adaptive.mode: fixed");
+    throw InvalidArgument(AtKey("controller") + e.what() + "; or set adaptive.mode: fixed");
   }
   for (const auto& text : request.actuators) actuators_.push_back(Actuator::Parse(text, spec));
   default_objective_ = !request.objective;
@@ -73,7 +73,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   }
   std::string why;
   if (!controller_->IsValid(*plant_, &why)) {
-    throw InvalidArgument(Where("controller_options") + "controller '" + controller_name_ +
+    throw InvalidArgument(AtKey("controller_options") + "controller '" + controller_name_ +
                           "' cannot run this loop: " + why);
   }
 
@@ -87,7 +87,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   for (const auto& m : metric_names_) {
     auto metric = MetricRegistry::Instance().Create(m);
     if (metric->Info().needs_ground_truth) {
-      throw InvalidArgument(Where("adaptive.metrics") + "metric '" + m +
+      throw InvalidArgument(AtKey("adaptive.metrics") + "metric '" + m +
                             "' needs ground truth, which camera frames do not have");
     }
     metrics_.push_back(std::move(metric));

@@ -200,6 +200,9 @@ TEST_F(AdaptiveMatcherTest, SnapshotsAreReadableFromAnotherThreadWhileComputing)
       if (p.count("uniquenessRatio") == 1 && s.frames >= 0) ++reads;
     }
   });
+  // The reader is running before the first frame (on a loaded machine it might otherwise not be
+  // scheduled until the frames are done), so its reads overlap the computing.
+  while (reads.load() == 0) std::this_thread::yield();
   for (int i = 0; i < 5; ++i) adaptive.Compute(pair_->left, pair_->right);
   done = true;
   reader.join();

@@ -87,7 +87,7 @@ Outcome Set(const std::map<std::string, std::string>& values, const std::string&
   }
   return out;
 }
-std::string Error(const std::map<std::string, std::string>& values) { return Set(values).error; }
+std::string SetError(const std::map<std::string, std::string>& values) { return Set(values).error; }
 
 TEST(OptionBinderTest, ListsEveryOptionWithItsDefaultInDeclarationOrder) {
   Toy defaults;
@@ -174,7 +174,7 @@ TEST(OptionBinderTest, AcceptsEveryBoolForm) {
     EXPECT_FALSE(t.verbose) << no;
   }
   for (const char* bad : {"True", "y", "2", "maybe"}) {
-    EXPECT_EQ(Error({{"verbose", bad}}),
+    EXPECT_EQ(SetError({{"verbose", bad}}),
               std::string("toy option verbose = '") + bad + "': expected true or false");
   }
 }
@@ -186,44 +186,44 @@ TEST(OptionBinderTest, WordsStandForValues) {
   EXPECT_FALSE(o.toy.limit.has_value());
   EXPECT_EQ(o.toy.dither, 0.0);
   // A number equal to a word's value is checked like any number: 0 is not auto.
-  EXPECT_EQ(Error({{"dither", "0"}}),
+  EXPECT_EQ(SetError({{"dither", "0"}}),
             "toy option dither = 0; must be in (0, 0.5] of the box, or auto");
 }
 
 TEST(OptionBinderTest, MalformedValuesNameTheOptionAndWhatWasExpected) {
-  EXPECT_EQ(Error({{"rate", "fast"}}), "toy option rate = 'fast': not a number");
-  EXPECT_EQ(Error({{"rate", "0.5x"}}), "toy option rate = '0.5x': not a number");
-  EXPECT_EQ(Error({{"rate", "inf"}}), "toy option rate = 'inf': not a number");
-  EXPECT_EQ(Error({{"rate", "nan"}}), "toy option rate = 'nan': not a number");
-  EXPECT_EQ(Error({{"count", "2.5"}}), "toy option count = '2.5': not an integer");
-  EXPECT_EQ(Error({{"count", "99999999999"}}), "toy option count = '99999999999': not an integer");
-  EXPECT_EQ(Error({{"mode", "medium"}}), "toy option mode = 'medium': expected fast or slow");
-  EXPECT_EQ(Error({{"method", "z"}}), "toy option method = 'z': expected x or y");
-  EXPECT_EQ(Error({{"step", "1,"}}),
+  EXPECT_EQ(SetError({{"rate", "fast"}}), "toy option rate = 'fast': not a number");
+  EXPECT_EQ(SetError({{"rate", "0.5x"}}), "toy option rate = '0.5x': not a number");
+  EXPECT_EQ(SetError({{"rate", "inf"}}), "toy option rate = 'inf': not a number");
+  EXPECT_EQ(SetError({{"rate", "nan"}}), "toy option rate = 'nan': not a number");
+  EXPECT_EQ(SetError({{"count", "2.5"}}), "toy option count = '2.5': not an integer");
+  EXPECT_EQ(SetError({{"count", "99999999999"}}), "toy option count = '99999999999': not an integer");
+  EXPECT_EQ(SetError({{"mode", "medium"}}), "toy option mode = 'medium': expected fast or slow");
+  EXPECT_EQ(SetError({{"method", "z"}}), "toy option method = 'z': expected x or y");
+  EXPECT_EQ(SetError({{"step", "1,"}}),
             "toy option step = '1,': expected a comma-separated list of integers");
-  EXPECT_EQ(Error({{"step", "1,,2"}}),
+  EXPECT_EQ(SetError({{"step", "1,,2"}}),
             "toy option step = '1,,2': expected a comma-separated list of integers");
-  EXPECT_EQ(Error({{"step", "1.5"}}),
+  EXPECT_EQ(SetError({{"step", "1.5"}}),
             "toy option step = '1.5': expected a comma-separated list of integers");
-  EXPECT_EQ(Error({{"weights", "0.5,x"}}),
+  EXPECT_EQ(SetError({{"weights", "0.5,x"}}),
             "toy option weights = '0.5,x': expected a comma-separated list of numbers or auto");
-  EXPECT_EQ(Error({{"limit", "low"}}), "toy option limit = 'low': expected a number, none or off");
-  EXPECT_EQ(Error({{"preset", "huge"}}), "toy option preset = 'huge': expected default or big");
+  EXPECT_EQ(SetError({{"limit", "low"}}), "toy option limit = 'low': expected a number, none or off");
+  EXPECT_EQ(SetError({{"preset", "huge"}}), "toy option preset = 'huge': expected default or big");
 }
 
 TEST(OptionBinderTest, OutOfRangeValuesSayTheRange) {
-  EXPECT_EQ(Error({{"rate", "0"}}), "toy option rate = 0; must be in (0, 1] (fraction)");
-  EXPECT_EQ(Error({{"rate", "1.5"}}), "toy option rate = 1.5; must be in (0, 1] (fraction)");
-  EXPECT_EQ(Error({{"rate", "1"}}), "");  // Inclusive.
-  EXPECT_EQ(Error({{"count", "0"}}), "toy option count = 0; must be 1..10");
-  EXPECT_EQ(Error({{"count", "11"}}), "toy option count = 11; must be 1..10");
-  EXPECT_EQ(Error({{"scale", "5"}}), "toy option scale = 5; must be < 5");
-  EXPECT_EQ(Error({{"scale", "-7"}}), "");
-  EXPECT_EQ(Error({{"step", "0"}}), "toy option step = 0; must be >= 1 lattice step");
-  EXPECT_EQ(Error({{"step", "1,0"}}),
+  EXPECT_EQ(SetError({{"rate", "0"}}), "toy option rate = 0; must be in (0, 1] (fraction)");
+  EXPECT_EQ(SetError({{"rate", "1.5"}}), "toy option rate = 1.5; must be in (0, 1] (fraction)");
+  EXPECT_EQ(SetError({{"rate", "1"}}), "");  // Inclusive.
+  EXPECT_EQ(SetError({{"count", "0"}}), "toy option count = 0; must be 1..10");
+  EXPECT_EQ(SetError({{"count", "11"}}), "toy option count = 11; must be 1..10");
+  EXPECT_EQ(SetError({{"scale", "5"}}), "toy option scale = 5; must be < 5");
+  EXPECT_EQ(SetError({{"scale", "-7"}}), "");
+  EXPECT_EQ(SetError({{"step", "0"}}), "toy option step = 0; must be >= 1 lattice step");
+  EXPECT_EQ(SetError({{"step", "1,0"}}),
             "toy option step = 1,0; each value must be >= 1 lattice step");
-  EXPECT_EQ(Error({{"weights", "0.5,-1"}}), "toy option weights = 0.5,-1; each value must be > 0");
-  EXPECT_EQ(Error({{"weights", "2,1"}}), "toy option weights = 2,1; must be increasing");
+  EXPECT_EQ(SetError({{"weights", "0.5,-1"}}), "toy option weights = 0.5,-1; each value must be > 0");
+  EXPECT_EQ(SetError({{"weights", "2,1"}}), "toy option weights = 2,1; must be increasing");
 }
 
 TEST(OptionBinderTest, RejectedValueLeavesItsFieldAlone) {

@@ -12,6 +12,7 @@
 #include "stereoloop/io.h"
 #include "stereoloop/observation.h"
 #include "test_util.h"
+#include "loop_cli_test_util.h"
 
 namespace fs = std::filesystem;
 
@@ -35,10 +36,7 @@ Disparity MakeDisparity() {
   return d;
 }
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ::stereoloop::testing::ReadAll;
 
 TEST(DisparityIoTest, Png16RoundTripsAs256TimesDisparity) {
   const fs::path dir = testing::MakeTempDir("disp-png");

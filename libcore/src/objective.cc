@@ -13,7 +13,7 @@ namespace stereoloop {
 namespace {
 
 // A finite number, all of `text`; nullopt otherwise.
-std::optional<double> ParseNumber(const std::string& text) {
+std::optional<double> ParseFiniteNumber(const std::string& text) {
   if (text.empty()) return std::nullopt;
   std::size_t used = 0;
   double v = 0.0;
@@ -37,7 +37,7 @@ void RequireMetric(const std::string& name, const std::string& context) {
   }
 }
 
-std::string FormatNumber(double v) {
+std::string FormatCoefficient(double v) {
   std::ostringstream os;
   os.precision(10);
   os << v;
@@ -68,13 +68,13 @@ Constraint Constraint::Parse(const std::string& text) {
     const std::string after = Trim(bound.substr(start + 5));
     bool ok = true;
     if (!before.empty()) {
-      const auto scale = before.back() == '*' ? ParseNumber(Trim(before.substr(0, before.size() - 1)))
+      const auto scale = before.back() == '*' ? ParseFiniteNumber(Trim(before.substr(0, before.size() - 1)))
                                               : std::nullopt;
       ok = scale.has_value() && *scale > 0.0;
       if (ok) c.start_scale = *scale;
     }
     if (ok && !after.empty()) {
-      const auto offset = (after[0] == '+' || after[0] == '-') ? ParseNumber(Trim(after.substr(1)))
+      const auto offset = (after[0] == '+' || after[0] == '-') ? ParseFiniteNumber(Trim(after.substr(1)))
                                                               : std::nullopt;
       ok = offset.has_value();
       if (ok) c.start_offset = after[0] == '-' ? -*offset : *offset;
@@ -84,7 +84,7 @@ Constraint Constraint::Parse(const std::string& text) {
                             "(expected start, start+N, start-N, K*start or K*start+N with K > 0)");
     }
   } else {
-    const auto value = ParseNumber(bound);
+    const auto value = ParseFiniteNumber(bound);
     if (!value) {
       throw InvalidArgument(context + ": '" + bound + "' is not a number (expected "
                             "METRIC>=VALUE, METRIC<=VALUE or a bound relative to the start, "
@@ -113,10 +113,10 @@ std::optional<Constraint> DefaultVoxelConstraint(const MetricValue& start_voxels
 
 std::string Constraint::ToString() const {
   const std::string head = metric + (op == Op::kGreaterEqual ? ">=" : "<=");
-  if (!relative_to_start) return head + FormatNumber(bound);
-  std::string out = head + (start_scale != 1.0 ? FormatNumber(start_scale) + "*" : "") + "start";
-  if (start_offset > 0.0) out += "+" + FormatNumber(start_offset);
-  if (start_offset < 0.0) out += "-" + FormatNumber(-start_offset);
+  if (!relative_to_start) return head + FormatCoefficient(bound);
+  std::string out = head + (start_scale != 1.0 ? FormatCoefficient(start_scale) + "*" : "") + "start";
+  if (start_offset > 0.0) out += "+" + FormatCoefficient(start_offset);
+  if (start_offset < 0.0) out += "-" + FormatCoefficient(-start_offset);
   return out;
 }
 
@@ -149,7 +149,7 @@ void Objective::ResolveRelativeConstraints(const std::map<std::string, MetricVal
     kept.push_back(c.ResolveAtStart(it->second.value));
     if (notes) {
       notes->push_back(kept.back().ToString() + " (" + c.ToString() + ", " + c.metric + " = " +
-                       FormatNumber(it->second.value) + " at the start point before tuning)");
+                       FormatCoefficient(it->second.value) + " at the start point before tuning)");
     }
   }
   constraints_ = std::move(kept);
@@ -177,7 +177,7 @@ Objective Objective::Parse(const std::string& expression,
       t.metric = term;
     } else {
       const std::string weight = Trim(term.substr(0, star));
-      const auto w = ParseNumber(weight);
+      const auto w = ParseFiniteNumber(weight);
       if (!w || *w <= 0.0) {
         throw InvalidArgument(context + ": weight '" + weight + "' must be a positive number "
                               "(a term is WEIGHT*METRIC; a maximised metric needs no minus sign, "
@@ -205,7 +205,7 @@ Objective Objective::Parse(const std::string& expression,
 
 void Objective::set_penalty_weight(double w) {
   if (!(w >= 0.0) || !std::isfinite(w)) {
-    throw InvalidArgument("penalty weight " + FormatNumber(w) + ": must be a finite value >= 0");
+    throw InvalidArgument("penalty weight " + FormatCoefficient(w) + ": must be a finite value >= 0");
   }
   penalty_weight_ = w;
 }
@@ -224,7 +224,7 @@ std::string Objective::ToString() const {
   std::string s;
   for (const auto& t : terms_) {
     if (!s.empty()) s += "+";
-    if (t.weight != 1.0) s += FormatNumber(t.weight) + "*";
+    if (t.weight != 1.0) s += FormatCoefficient(t.weight) + "*";
     s += t.metric;
   }
   return s;
@@ -258,7 +258,7 @@ Objective::Cost Objective::Evaluate(const std::map<std::string, MetricValue>& va
     if (!v.defined() || !std::isfinite(v.value)) {
       cost.degenerate = true;
       cost.value = kDegenerateCost;
-      cost.note = t.metric + " is " + (v.defined() ? FormatNumber(v.value) : v.undefined_reason);
+      cost.note = t.metric + " is " + (v.defined() ? FormatCoefficient(v.value) : v.undefined_reason);
       return cost;
     }
     const MetricScale s = ScaleOf(t.metric, roi_pixels);
@@ -277,7 +277,7 @@ Objective::Cost Objective::Evaluate(const std::map<std::string, MetricValue>& va
       cost.feasible = false;
       cost.value = kDegenerateCost;
       cost.note = "constraint " + c.ToString() + ": " + c.metric + " is " +
-                  (v.defined() ? FormatNumber(v.value) : v.undefined_reason);
+                  (v.defined() ? FormatCoefficient(v.value) : v.undefined_reason);
       return cost;
     }
     const double violation = c.op == Constraint::Op::kGreaterEqual ? c.bound - v.value
@@ -285,7 +285,7 @@ Objective::Cost Objective::Evaluate(const std::map<std::string, MetricValue>& va
     if (violation > 0.0) {
       cost.feasible = false;
       if (!cost.note.empty()) cost.note += "; ";
-      cost.note += "violates " + c.ToString() + " (" + c.metric + " = " + FormatNumber(v.value) +
+      cost.note += "violates " + c.ToString() + " (" + c.metric + " = " + FormatCoefficient(v.value) +
                    ")";
       penalty += violation / ScaleOf(c.metric, roi_pixels).scale;
     }

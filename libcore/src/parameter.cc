@@ -17,7 +17,7 @@ namespace stereoloop {
 namespace {
 
 // Shortest text that reads back as the same double; integral values without a decimal point.
-std::string FormatNumber(double v) {
+std::string FormatParameterNumber(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   if (v == std::floor(v) && std::abs(v) < 1e15) {
@@ -36,7 +36,7 @@ bool EqualsIgnoreCase(const std::string& a, const std::string& b) {
 }
 
 // A number in the whole of `text` (a leading '+' allowed), or nullopt.
-std::optional<double> ParseNumber(const std::string& text) {
+std::optional<double> ParseParameterNumber(const std::string& text) {
   const char* begin = text.data();
   const char* end = text.data() + text.size();
   if (begin != end && *begin == '+') ++begin;
@@ -119,7 +119,7 @@ std::string UnknownParameterMessage(const std::string& name, const std::string& 
 // ---- Parameter -----------------------------------------------------------------------------
 
 std::string Parameter::DescribeDomain() const {
-  const std::string range = FormatNumber(lo) + ".." + FormatNumber(hi);
+  const std::string range = FormatParameterNumber(lo) + ".." + FormatParameterNumber(hi);
   switch (kind) {
     case ParameterKind::kReal:
       return "must be a number, " + range;
@@ -128,7 +128,7 @@ std::string Parameter::DescribeDomain() const {
     case ParameterKind::kOdd:
       return "must be odd, " + range;
     case ParameterKind::kMultipleOf:
-      return "must be a multiple of " + FormatNumber(step) + ", " + range;
+      return "must be a multiple of " + FormatParameterNumber(step) + ", " + range;
     case ParameterKind::kChoice:
       return "must be one of " + ChoiceList(*this);
   }
@@ -192,18 +192,18 @@ double Parameter::Parse(const std::string& text) const {
     for (const auto& [code, label] : choices) {
       if (EqualsIgnoreCase(t, label)) return code;
     }
-    const std::optional<double> v = ParseNumber(t);
+    const std::optional<double> v = ParseParameterNumber(t);
     if (v && Accepts(*v)) return *v;
     throw InvalidArgument(name + " = " + Quoted(t) + ": " + DescribeDomain());
   }
   if (t.empty()) throw InvalidArgument(name + " = '': empty value; " + DescribeDomain());
-  const std::optional<double> v = ParseNumber(t);
+  const std::optional<double> v = ParseParameterNumber(t);
   if (!v) throw InvalidArgument(name + " = " + Quoted(t) + ": not a number; " + DescribeDomain());
   if (!std::isfinite(*v)) {
     throw InvalidArgument(name + " = " + Quoted(t) + ": not a finite number; " + DescribeDomain());
   }
   if (!Accepts(*v)) {
-    throw InvalidArgument(name + " = " + FormatNumber(*v) + ": " + DescribeDomain());
+    throw InvalidArgument(name + " = " + FormatParameterNumber(*v) + ": " + DescribeDomain());
   }
   return *v;
 }
@@ -214,7 +214,7 @@ std::string Parameter::Format(double value) const {
       if (code == value) return label;
     }
   }
-  return FormatNumber(value);
+  return FormatParameterNumber(value);
 }
 
 long Parameter::LatticeSize() const {
@@ -276,11 +276,11 @@ ParameterSpec::ParameterSpec(std::string owner, std::vector<Parameter> parameter
       p.step = 1.0;
     } else {
       if (!std::isfinite(p.lo) || !std::isfinite(p.hi) || p.lo > p.hi) {
-        throw Error(who + ": bounds " + FormatNumber(p.lo) + ".." + FormatNumber(p.hi) +
+        throw Error(who + ": bounds " + FormatParameterNumber(p.lo) + ".." + FormatParameterNumber(p.hi) +
                     " are not an interval");
       }
       if (p.kind == ParameterKind::kMultipleOf && (!(p.step > 0.0) || !std::isfinite(p.step))) {
-        throw Error(who + ": step " + FormatNumber(p.step) + " must be > 0");
+        throw Error(who + ": step " + FormatParameterNumber(p.step) + " must be > 0");
       }
       if (p.IsIntegral() && p.LatticeSize() == 0) {
         throw Error(who + ": no legal value (" + p.DescribeDomain() + ")");
@@ -390,7 +390,7 @@ std::string FormatParameters(const ParameterSpec& spec, const ParameterSet& valu
     if (it != values.end()) append(p.name, p.Format(it->second));
   }
   for (const auto& [name, value] : values) {
-    if (spec.Find(name) == nullptr) append(name, FormatNumber(value));
+    if (spec.Find(name) == nullptr) append(name, FormatParameterNumber(value));
   }
   return out;
 }

@@ -44,14 +44,14 @@ bool ParsePair(const std::string& text, bool single_allowed, A* a, B* b) {
 }
 
 // Shortest text that reads back as the same double.
-std::string FormatNumber(double v) {
+std::string FormatScheduleNumber(double v) {
   char buffer[32];
   const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
   return std::string(buffer, ec == std::errc() ? ptr : buffer);
 }
 
 std::string FormatRange(double start, double end) {
-  return start == end ? FormatNumber(start) : FormatNumber(start) + ":" + FormatNumber(end);
+  return start == end ? FormatScheduleNumber(start) : FormatScheduleNumber(start) + ":" + FormatScheduleNumber(end);
 }
 
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
@@ -104,10 +104,10 @@ bool PhotometricSchedule::IsValid(std::string* error) const {
     return fail("gain_step_frame = " + std::to_string(gain_step_frame) +
                 "; must be -1 (no step) or a frame 0.." + std::to_string(frames - 1));
   }
-  if (!Positive(gain_step)) return fail("gain_step = " + FormatNumber(gain_step) + "; must be > 0");
-  if (!Positive(gamma)) return fail("gamma = " + FormatNumber(gamma) + "; must be > 0");
+  if (!Positive(gain_step)) return fail("gain_step = " + FormatScheduleNumber(gain_step) + "; must be > 0");
+  if (!Positive(gamma)) return fail("gamma = " + FormatScheduleNumber(gamma) + "; must be > 0");
   if (!std::isfinite(noise_sigma) || noise_sigma < 0.0) {
-    return fail("noise_sigma = " + FormatNumber(noise_sigma) + "; must be >= 0 grey levels");
+    return fail("noise_sigma = " + FormatScheduleNumber(noise_sigma) + "; must be >= 0 grey levels");
   }
   return true;
 }
@@ -176,7 +176,7 @@ PhotometricSchedule PhotometricSchedule::Parse(const std::string& text) {
   }
   if (s.gain_step_frame >= s.frames) {
     throw InvalidArgument(context + ": step=" + std::to_string(s.gain_step_frame) + ":" +
-                          FormatNumber(s.gain_step) + " is past the last frame " +
+                          FormatScheduleNumber(s.gain_step) + " is past the last frame " +
                           std::to_string(s.frames - 1) + "; expected step=" + kForms[3].second);
   }
   std::string error;
@@ -188,8 +188,8 @@ std::string PhotometricSchedule::ToString() const {
   return "frames=" + std::to_string(frames) +
          ",exposure=" + FormatRange(exposure_start, exposure_end) +
          ",mismatch=" + FormatRange(mismatch_start, mismatch_end) +
-         ",step=" + std::to_string(gain_step_frame) + ":" + FormatNumber(gain_step) +
-         ",gamma=" + FormatNumber(gamma) + ",noise=" + FormatNumber(noise_sigma) +
+         ",step=" + std::to_string(gain_step_frame) + ":" + FormatScheduleNumber(gain_step) +
+         ",gamma=" + FormatScheduleNumber(gamma) + ",noise=" + FormatScheduleNumber(noise_sigma) +
          ",seed=" + std::to_string(seed);
 }
 

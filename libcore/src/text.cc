@@ -1,6 +1,7 @@
 #include "stereoloop/text.h"
 
 #include <cctype>
+#include <cstdio>
 
 namespace stereoloop {
 
@@ -15,6 +16,12 @@ std::string Join(const std::vector<std::string>& items, const std::string& separ
   std::string out;
   for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
   return out;
+}
+
+std::string FormatBrief(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", v);
+  return buffer;
 }
 
 }  // namespace stereoloop

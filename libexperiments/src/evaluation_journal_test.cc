@@ -14,6 +14,7 @@
 
 #include "stereoloop/experiments/plant_journal.h"
 #include "test_util.h"
+#include "loop_cli_test_util.h"
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -23,10 +24,7 @@ namespace {
 
 using Json = EvaluationJournal::Json;
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ::stereoloop::testing::ReadAll;
 
 int CountLines(const fs::path& path) {
   const std::string text = ReadAll(path);

@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "test_util.h"
+#include "loop_cli_test_util.h"
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
@@ -31,10 +32,7 @@ void WriteFile(const fs::path& path, const std::string& text) {
   ASSERT_TRUE(out.good()) << path;
 }
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using ::stereoloop::testing::ReadAll;
 
 // One plot of every kind: its input, how it is drawn, and the size it must have.
 struct Sample {

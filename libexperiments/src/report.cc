@@ -17,10 +17,11 @@ namespace stereoloop::experiments {
 
 namespace {
 
+using report::NumberOrNull;
+
 using report::ReportCounts;
 using report::ReportModel;
 
-Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 // The records of the matrix's jobs that `jobs_dir` holds, in matrix order. A missing record, or
 // one of other inputs (an earlier matrix's), is no record; an unreadable or malformed one is

@@ -38,7 +38,7 @@ std::string Header(const Json& matrix, const ReportModel& model, const ReportCou
          (counts.failed > 0 ? ", " + std::to_string(counts.failed) + " failed" : "") + ".\n\n";
 }
 
-std::string GroupRow(const SummaryRow& r) {
+std::string MarkdownGroupRow(const SummaryRow& r) {
   return "| " + r.matcher + " | " + r.actuators + " | " + r.objective + " | " + r.controller +
          " | " + std::to_string(r.jobs) +
          (r.failed ? " (" + std::to_string(r.failed) + " failed)" : "") + " | " + Md(r.mean) +
@@ -65,7 +65,7 @@ std::string GroupTable(const ReportModel& model, const std::vector<SummaryRow>& 
       "| time [s] |\n"
       "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : rows) {
-    if (r.kind == SummaryRowKind::kTuning) md += GroupRow(r);
+    if (r.kind == SummaryRowKind::kTuning) md += MarkdownGroupRow(r);
   }
   return md;
 }

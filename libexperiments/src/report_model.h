@@ -3,6 +3,7 @@
 // groups and baseline/oracle series that summary.csv, summary.md and the plots are made of.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <map>
 #include <set>
@@ -16,6 +17,9 @@
 #include "stereoloop/metric.h"
 
 namespace stereoloop::experiments::report {
+
+// A number as JSON, null when it is not finite (JSON has no NaN).
+inline Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 // The report's records (in matrix order) and their lookups.
 struct ReportModel {

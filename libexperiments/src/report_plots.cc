@@ -8,7 +8,6 @@ namespace stereoloop::experiments::report {
 
 namespace {
 
-Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 Json MetricsJson(const MetricValues& metrics) {
   Json out = Json::object();

@@ -9,7 +9,7 @@ namespace stereoloop::experiments {
 
 namespace {
 
-Json NumberOrNull(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+using report::NumberOrNull;
 
 double Rate(int wins, int n) { return n == 0 ? SummaryRow::kNone : static_cast<double>(wins) / n; }
 

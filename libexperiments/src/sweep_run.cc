@@ -46,7 +46,7 @@ bool SweepOptions::IsValid(std::string* error) const {
 namespace {
 
 // The journal of finished points: sweep.journal.jsonl in the output folder.
-constexpr const char* kJournalFile = "sweep.journal.jsonl";
+constexpr const char* kSweepJournalFile = "sweep.journal.jsonl";
 
 // Points handed to the plant per EvaluateBatch: enough to keep every thread busy, few enough that
 // the batch's results (one Evaluation each) stay small.
@@ -316,8 +316,8 @@ SweepSummary RunAndWriteSweep(const SweepOptions& options, const SweepCallbacks&
   summary.out = sweep.out_dir;
   if (callbacks.on_plan) callbacks.on_plan(summary.plan);
 
-  if (options.fresh) RemoveIfPresent(sweep.out_dir / kJournalFile);
-  EvaluationJournal journal(sweep.out_dir / kJournalFile, "sweep", RunFingerprint(options, sweep),
+  if (options.fresh) RemoveIfPresent(sweep.out_dir / kSweepJournalFile);
+  EvaluationJournal journal(sweep.out_dir / kSweepJournalFile, "sweep", RunFingerprint(options, sweep),
                             [&](const EvaluationJournal::Json& record) {
                               long index = 0;
                               PointResult r;

@@ -27,7 +27,7 @@ namespace stereoloop::experiments {
 namespace {
 
 // The journal of measurements: tune.journal.jsonl in the output folder.
-constexpr const char* kJournalFile = "tune.journal.jsonl";
+constexpr const char* kTuneJournalFile = "tune.journal.jsonl";
 
 // Everything the run is made of once its names, scene and matcher are resolved.
 struct TunePlan {
@@ -111,7 +111,7 @@ std::unique_ptr<PlantJournal> OpenJournal(const TuneOptions& options, const Tune
                     {"max_evaluations", plan.budget.max_evaluations},
                     {"time_limit_seconds", plan.budget.time_limit_seconds},
                     {"seed", options.loop.seed}};
-  const fs::path journal_path = options.out / kJournalFile;
+  const fs::path journal_path = options.out / kTuneJournalFile;
   if (options.fresh) {
     std::error_code ignored;
     fs::remove(journal_path, ignored);

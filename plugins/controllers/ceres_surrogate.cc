@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "stereoloop/controller_options.h"
+#include "stereoloop/text.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -40,12 +41,6 @@ constexpr double kShrinkBelow = 0.25;     // Ratio below which a step failed.
 constexpr double kExpandAbove = 0.75;     // Ratio above which a boundary step expands the region.
 constexpr double kSpreadPerMad = 1.4826;  // Median absolute residual -> Gaussian sigma.
 constexpr int kRobustPasses = 4;  // Robust re-fits, each with the scale of the last residuals.
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 // SplitMix64: a tiny generator whose output is fixed by its definition, so a seed gives the same
 // design on every platform and standard library.
@@ -366,7 +361,7 @@ std::vector<double> MinimizeInBox(const QuadraticModel& model, const std::vector
 
 namespace {
 
-void Declare(OptionBinder& b, CeresSurrogate::Options& o) {
+void DeclareCeres(OptionBinder& b, CeresSurrogate::Options& o) {
   b.Add("initial_radius", &o.initial_radius,
         "starting trust-region half-width, normalised box units, (0, 0.5]")
       .GreaterThan(0)
@@ -403,12 +398,12 @@ void Declare(OptionBinder& b, CeresSurrogate::Options& o) {
 bool CeresSurrogate::Options::IsValid(std::string* error) const {
   Options copy = *this;
   OptionBinder binder(kName);
-  Declare(binder, copy);
+  DeclareCeres(binder, copy);
   if (!binder.Validate(error)) return false;
   if (min_radius > initial_radius) {
     if (error) {
-      *error = std::string(kName) + " option min_radius = " + Num(min_radius) +
-               "; must be in (0, initial_radius = " + Num(initial_radius) + "]";
+      *error = std::string(kName) + " option min_radius = " + FormatBrief(min_radius) +
+               "; must be in (0, initial_radius = " + FormatBrief(initial_radius) + "]";
     }
     return false;
   }
@@ -416,11 +411,11 @@ bool CeresSurrogate::Options::IsValid(std::string* error) const {
 }
 
 std::vector<OptionInfo> CeresSurrogate::OptionList() const {
-  return DeclaredOptionList<Options>(kName, Declare);
+  return DeclaredOptionList<Options>(kName, DeclareCeres);
 }
 
 void CeresSurrogate::SetOptions(const std::map<std::string, std::string>& options) {
-  options_ = DeclaredOptionsSet(kName, Declare, options_, options);
+  options_ = DeclaredOptionsSet(kName, DeclareCeres, options_, options);
 }
 
 int CeresSurrogate::DesignSize(int n) const {
@@ -531,7 +526,7 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
       if (iteration >= options_.max_iterations) {
         return finish(TerminationType::kNoConvergence,
                       "max_iterations = " + std::to_string(options_.max_iterations) +
-                          " reached at radius " + Num(radius));
+                          " reached at radius " + FormatBrief(radius));
       }
       if (plant.Exhausted()) return out_of_budget();
       const std::vector<double> c = center;
@@ -678,7 +673,7 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
         return finish(TerminationType::kConvergence,
                       "no progress with the trust region at its floor (one lattice step, or "
                       "min_radius = " +
-                          Num(options_.min_radius) + " on continuous axes)");
+                          FormatBrief(options_.min_radius) + " on continuous axes)");
       }
     }
   } catch (const BudgetExhausted&) {

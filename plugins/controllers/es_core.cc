@@ -5,7 +5,8 @@
 #include <limits>
 #include <numbers>
 #include <random>
-#include <sstream>
+
+#include "stereoloop/text.h"
 
 namespace stereoloop::controllers {
 namespace {
@@ -16,12 +17,6 @@ constexpr double kPi = std::numbers::pi;
 double Fold(double f) {
   f = std::fmod(std::fabs(f), 2.0);
   return f > 1.0 ? 2.0 - f : f;
-}
-
-std::string Num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
 }
 
 bool Fail(std::string* error, const std::string& why) {
@@ -105,7 +100,7 @@ void DeclareEsOptions(OptionBinder& b, EsOptions& o) {
       .Note("(a fraction of the Nyquist rate; a sampled sine at 0 or 1 carries no dither)")
       .Require(
           [](const std::vector<double>& f) { return ResonanceMargin(f) >= kMinResonanceMargin; },
-          "must be distinct and non-resonant (margin >= " + Num(kMinResonanceMargin) +
+          "must be distinct and non-resonant (margin >= " + FormatBrief(kMinResonanceMargin) +
               "): no f_i may be near f_j, 2 f_j or f_j ± f_k (aliased)")
       .Word("auto", {});
   b.Add("highpass", &o.highpass,
@@ -155,8 +150,8 @@ bool EsOptions::IsValid(std::string* error) const {
   if (!frequencies.empty()) {
     const double f_min = *std::min_element(frequencies.begin(), frequencies.end());
     if (highpass >= f_min) {
-      return Fail(error, "highpass = " + Num(highpass) +
-                             " is not below the lowest dither frequency " + Num(f_min) +
+      return Fail(error, "highpass = " + FormatBrief(highpass) +
+                             " is not below the lowest dither frequency " + FormatBrief(f_min) +
                              "; it would remove the dither from the cost");
     }
   }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "stereoloop/controller_options.h"
+#include "stereoloop/text.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -14,26 +15,20 @@
 namespace stereoloop::controllers {
 namespace {
 
-constexpr const char* kName = "es";
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+constexpr const char* kEsName = "es";
 
 std::string Join(const std::vector<double>& values) {
   std::string out;
   for (double v : values) {
     if (!out.empty()) out += ',';
-    out += Num(v);
+    out += FormatBrief(v);
   }
   return out;
 }
 
 // Fails with a FAILURE summary, as Minimize reports a bad configuration.
 Summary Failure(const Plant& plant, std::string message, double seconds) {
-  return MakeSummary(plant, kName, TerminationType::kFailure, std::move(message), {}, seconds);
+  return MakeSummary(plant, kEsName, TerminationType::kFailure, std::move(message), {}, seconds);
 }
 
 }  // namespace
@@ -62,7 +57,7 @@ ExtremumSeeking::Options ExtremumSeeking::PaperPreset() {
 namespace {
 
 // The preset, then every EsOptions field (es_core.cc).
-void Declare(OptionBinder& b, ExtremumSeeking::Options& o) {
+void DeclareEs(OptionBinder& b, ExtremumSeeking::Options& o) {
   b.AddPreset("preset", &o,
               {{"default", ExtremumSeeking::Options()}, {"paper", ExtremumSeeking::PaperPreset()}},
               "paper = the paper's SISO settings (docs/controllers.md), applied before the other "
@@ -73,11 +68,11 @@ void Declare(OptionBinder& b, ExtremumSeeking::Options& o) {
 }  // namespace
 
 std::vector<OptionInfo> ExtremumSeeking::OptionList() const {
-  return DeclaredOptionList<Options>(kName, Declare);
+  return DeclaredOptionList<Options>(kEsName, DeclareEs);
 }
 
 void ExtremumSeeking::SetOptions(const std::map<std::string, std::string>& options) {
-  options_ = DeclaredOptionsSet(kName, Declare, options_, options);
+  options_ = DeclaredOptionsSet(kEsName, DeclareEs, options_, options);
 }
 
 bool ExtremumSeeking::IsValid(const Plant& plant, std::string* error) const {
@@ -97,19 +92,19 @@ bool ExtremumSeeking::IsValid(const Plant& plant, std::string* error) const {
       options_.frequencies.empty() ? DefaultEsFrequencies(n) : options_.frequencies;
   if (ResonanceMargin(f) < kMinResonanceMargin) {
     return fail("no non-resonant default frequencies for " + std::to_string(n) +
-                " actuators (margin " + Num(ResonanceMargin(f)) + "); give frequencies=...");
+                " actuators (margin " + FormatBrief(ResonanceMargin(f)) + "); give frequencies=...");
   }
   const double f_min = *std::min_element(f.begin(), f.end());
   if (options_.highpass >= f_min) {
-    return fail("highpass = " + Num(options_.highpass) +
-                " is not below the lowest dither frequency " + Num(f_min) + "; use highpass < " +
-                Num(f_min));
+    return fail("highpass = " + FormatBrief(options_.highpass) +
+                " is not below the lowest dither frequency " + FormatBrief(f_min) + "; use highpass < " +
+                FormatBrief(f_min));
   }
   for (int i = 0; i < n; ++i) {
     const double step = plant.LatticeStep(i);
     if (options_.dither > 0.0 && options_.dither < step * (1.0 - 1e-9)) {
-      return fail("dither = " + Num(options_.dither) + " of the box is below one lattice step of " +
-                  plant.ActuatorName(i) + " (" + Num(step) + "); use dither >= " + Num(step));
+      return fail("dither = " + FormatBrief(options_.dither) + " of the box is below one lattice step of " +
+                  plant.ActuatorName(i) + " (" + FormatBrief(step) + "); use dither >= " + FormatBrief(step));
     }
   }
   return true;
@@ -131,7 +126,7 @@ std::vector<double> ExtremumSeeking::Start(const Plant& plant, const std::vector
   }
   for (double v : start) {
     if (!(v >= 0.0 && v <= 1.0)) {
-      throw InvalidArgument("es: x0 coordinate " + Num(v) +
+      throw InvalidArgument("es: x0 coordinate " + FormatBrief(v) +
                             " is outside the normalised box [0, 1]");
     }
   }
@@ -144,7 +139,7 @@ std::vector<double> ExtremumSeeking::Start(const Plant& plant, const std::vector
 std::vector<double> ExtremumSeeking::Step(double cost) {
   if (!core_.started()) throw InvalidArgument("es: Step called before Start");
   if (!std::isfinite(cost)) {
-    throw InvalidArgument("es: cost " + Num(cost) +
+    throw InvalidArgument("es: cost " + FormatBrief(cost) +
                           " is not finite; pass the objective's cost "
                           "(degenerate observations have a finite degenerate cost)");
   }
@@ -178,7 +173,7 @@ Summary ExtremumSeeking::Minimize(Plant& plant, const MinimizeOptions& options) 
     return plant.evaluations() + 1 >= plant.budget().max_evaluations
                ? "evaluation budget spent (" + std::to_string(plant.budget().max_evaluations) +
                      " evaluations, the last at the estimate) before the estimate settled"
-               : "time limit of " + Num(plant.budget().time_limit_seconds) +
+               : "time limit of " + FormatBrief(plant.budget().time_limit_seconds) +
                      " s reached before the estimate settled";
   };
 
@@ -234,7 +229,7 @@ Summary ExtremumSeeking::Minimize(Plant& plant, const MinimizeOptions& options) 
       // Time limit: the best probe stands.
     }
   }
-  return MakeSummary(plant, kName, termination, std::move(message), std::move(records), seconds());
+  return MakeSummary(plant, kEsName, termination, std::move(message), std::move(records), seconds());
 }
 
 }  // namespace stereoloop::controllers

@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "stereoloop/controller_options.h"
+#include "stereoloop/text.h"
 #include "stereoloop/error.h"
 #include "stereoloop/objective.h"
 #include "stereoloop/registry.h"
@@ -118,12 +119,6 @@ bool Available(const Entry& e) {
     return a;
   }();
   return available[static_cast<std::size_t>(&e - kAlgorithms)];
-}
-
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
 }
 
 std::string Join(const std::vector<std::string>& items) {
@@ -338,7 +333,7 @@ std::vector<std::string> NloptAlgorithmNames() {
 namespace {
 
 // Every option; those an algorithm does not take (by its traits) are left out.
-void Declare(OptionBinder& b, NloptController::Options& o, unsigned traits) {
+void DeclareNlopt(OptionBinder& b, NloptController::Options& o, unsigned traits) {
   if (traits & kLocalSearch) {
     b.Add("initial_step", &o.initial_step,
           "first step of the local search, normalised units in (0, 1]; raised per axis to one "
@@ -391,7 +386,7 @@ bool NloptOptions::IsValid(std::string* error) const {
   // Every option is checked, whichever algorithm takes it.
   NloptOptions copy = *this;
   OptionBinder binder;
-  Declare(binder, copy, kLocalSearch | kPopulation | kNeedsLocal);
+  DeclareNlopt(binder, copy, kLocalSearch | kPopulation | kNeedsLocal);
   return binder.Validate(error);
 }
 
@@ -409,13 +404,13 @@ std::string NloptController::name() const {
 std::vector<OptionInfo> NloptController::OptionList() const {
   const unsigned traits = kAlgorithms[entry_].traits;
   return DeclaredOptionList<Options>(
-      name(), [traits](OptionBinder& b, Options& o) { Declare(b, o, traits); });
+      name(), [traits](OptionBinder& b, Options& o) { DeclareNlopt(b, o, traits); });
 }
 
 void NloptController::SetOptions(const std::map<std::string, std::string>& options) {
   const unsigned traits = kAlgorithms[entry_].traits;
   options_ = DeclaredOptionsSet(
-      name(), [traits](OptionBinder& b, Options& o) { Declare(b, o, traits); }, options_, options,
+      name(), [traits](OptionBinder& b, Options& o) { DeclareNlopt(b, o, traits); }, options_, options,
       name() + " option ");
 }
 
@@ -482,7 +477,7 @@ Summary NloptController::Minimize(Plant& plant, const MinimizeOptions& options) 
     xtol_abs[i] = lattice > 0.0 ? options_.xtol_lattice * lattice : 0.0;
   }
   if ((algorithm.traits & kLocalSearch) && !raised.empty()) {
-    note = "initial_step " + Number(options_.initial_step) + " raised to one lattice step on " +
+    note = "initial_step " + FormatBrief(options_.initial_step) + " raised to one lattice step on " +
            Join(raised);
   }
   const long long default_calls =

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "stereoloop/controller_options.h"
+#include "stereoloop/text.h"
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/summary_builder.h"
@@ -16,19 +17,13 @@
 namespace stereoloop::controllers {
 namespace {
 
-constexpr const char* kName = "sweep";
+constexpr const char* kSweepName = "sweep";
 // Points per EvaluateBatch call. Batches run in order, so the trace does not depend on it; the
 // plant's time limit is checked between batches, so it bounds the overrun of a time-limited sweep.
 constexpr std::size_t kBatchPoints = 64;
 // Points per axis of a refinement level after the first: the best index and two finer steps
 // either side, which covers one cell of the previous level on each side.
 constexpr int kWindowPoints = 5;
-
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 std::string Shape(const std::vector<std::vector<double>>& axes) {
   std::string out;
@@ -95,7 +90,7 @@ int NearestIndex(const std::vector<double>& values, double x) {
   return static_cast<int>((x - *below <= *it - x ? below : it) - values.begin());
 }
 
-void Declare(OptionBinder& b, SweepController::Options& o) {
+void DeclareSweep(OptionBinder& b, SweepController::Options& o) {
   b.Add("step", &o.step,
         "lattice steps between grid points on lattice axes, >= 1 (1 = every legal value); one "
         "value for all axes or a comma-separated list, one per actuator (e.g. 1,20)")
@@ -122,16 +117,16 @@ void Declare(OptionBinder& b, SweepController::Options& o) {
 bool SweepOptions::IsValid(std::string* error) const {
   SweepOptions copy = *this;
   OptionBinder binder;
-  Declare(binder, copy);
+  DeclareSweep(binder, copy);
   return binder.Validate(error);
 }
 
 std::vector<OptionInfo> SweepController::OptionList() const {
-  return DeclaredOptionList<Options>(kName, Declare);
+  return DeclaredOptionList<Options>(kSweepName, DeclareSweep);
 }
 
 void SweepController::SetOptions(const std::map<std::string, std::string>& options) {
-  options_ = DeclaredOptionsSet(kName, Declare, options_, options, std::string(kName) + " option ");
+  options_ = DeclaredOptionsSet(kSweepName, DeclareSweep, options_, options, std::string(kSweepName) + " option ");
 }
 
 int SweepController::AxisStep(int i) const {
@@ -164,13 +159,13 @@ std::vector<double> SweepController::AxisValues(const Plant& plant, int i) const
 bool SweepController::IsValid(const Plant& plant, std::string* error) const {
   std::string why;
   if (!options_.IsValid(&why)) {
-    if (error) *error = std::string(kName) + " option " + why;
+    if (error) *error = std::string(kSweepName) + " option " + why;
     return false;
   }
   if (options_.step.size() > 1 &&
       options_.step.size() != static_cast<std::size_t>(plant.dimension())) {
     if (error) {
-      *error = std::string(kName) + ": step has " + std::to_string(options_.step.size()) +
+      *error = std::string(kSweepName) + ": step has " + std::to_string(options_.step.size()) +
                " values but the plant has " + std::to_string(plant.dimension()) +
                " actuators; give one value for all axes or one per actuator";
     }
@@ -182,27 +177,27 @@ bool SweepController::IsValid(const Plant& plant, std::string* error) const {
   const double grid = GridSize(axes);
   const double left = std::max(0, plant.budget().max_evaluations - plant.evaluations());
   if (levels == 1 && grid > kMaxGridPoints) {
-    why = "the grid has " + Number(grid) + " points (" + Shape(axes) + "), more than the " +
-          Number(kMaxGridPoints) +
+    why = "the grid has " + FormatBrief(grid) + " points (" + Shape(axes) + "), more than the " +
+          FormatBrief(kMaxGridPoints) +
           " a sweep holds; use a coarser step=K, fewer points, or refine=L";
   } else if (levels > 1 && RefinedCost(levels, axes) > kMaxGridPoints) {
     why = "the first of " + std::to_string(levels) + " levels has more than " +
-          Number(kMaxGridPoints) + " points; raise refine or step";
+          FormatBrief(kMaxGridPoints) + " points; raise refine or step";
   } else if (levels == 1 && grid > left && !options_.allow_partial) {
-    why = "the grid has " + Number(grid) + " points (" + Shape(axes) + "), more than the " +
-          Number(left) + " evaluations left in the budget; use ";
+    why = "the grid has " + FormatBrief(grid) + " points (" + Shape(axes) + "), more than the " +
+          FormatBrief(left) + " evaluations left in the budget; use ";
     for (int l = 2; l <= 30 && (1 << (l - 1)) <= 2 * static_cast<int>(grid); ++l) {
       if (EffectiveLevels(l, axes) == l && RefinedCost(l, axes) <= left) {
-        why += "refine=" + std::to_string(l) + " (at most " + Number(RefinedCost(l, axes)) +
+        why += "refine=" + std::to_string(l) + " (at most " + FormatBrief(RefinedCost(l, axes)) +
                " evaluations), ";
         break;
       }
     }
-    why += "a coarser step=K, a budget of at least " + Number(grid) +
+    why += "a coarser step=K, a budget of at least " + FormatBrief(grid) +
            " evaluations, or allow_partial=true to evaluate an evenly spread subset";
   }
   if (why.empty()) return true;
-  if (error) *error = std::string(kName) + ": " + why;
+  if (error) *error = std::string(kSweepName) + ": " + why;
   return false;
 }
 
@@ -218,7 +213,7 @@ Summary SweepController::Minimize(Plant& plant, const MinimizeOptions& options) 
       type = TerminationType::kFailure;
       message = "no point was evaluated: " + message;
     }
-    return MakeSummary(plant, kName, type, std::move(message), std::move(iterations), seconds());
+    return MakeSummary(plant, kSweepName, type, std::move(message), std::move(iterations), seconds());
   };
   std::string why;
   if (!IsValid(plant, &why)) return finish(TerminationType::kFailure, why);

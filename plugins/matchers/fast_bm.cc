@@ -12,10 +12,10 @@
 namespace stereoloop::matchers {
 namespace {
 
-constexpr const char* kName = "fast-bm";
+constexpr const char* kFastBmName = "fast-bm";
 
 const ParameterSpec& FastBmSpec() {
-  static const ParameterSpec spec = MakeBmSpec(kName);
+  static const ParameterSpec spec = MakeBmSpec(kFastBmName);
   return spec;
 }
 
@@ -47,7 +47,7 @@ const ParameterSpec& FastBm::Spec() const { return FastBmSpec(); }
 Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
   const ParameterSpec& spec = Spec();
   const ParameterSet v = spec.Complete(params);
-  CheckPairForOpenCv(kName, pair);
+  CheckPairForOpenCv(kFastBmName, pair);
   spec.CheckValid(v, pair.size());
   const fast_bm::BmParams p = fast_bm::BmParams::From(v);
 

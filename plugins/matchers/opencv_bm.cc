@@ -19,10 +19,10 @@
 namespace stereoloop::matchers {
 namespace {
 
-constexpr const char* kName = "opencv-bm";
+constexpr const char* kOpenCvBmName = "opencv-bm";
 
 const ParameterSpec& BmSpec() {
-  static const ParameterSpec spec = MakeBmSpec(kName);
+  static const ParameterSpec spec = MakeBmSpec(kOpenCvBmName);
   return spec;
 }
 
@@ -52,7 +52,7 @@ class OpenCvBm final : public Matcher {
   Disparity Compute(const StereoPair& pair, const ParameterSet& params) override {
     const ParameterSpec& spec = Spec();
     const ParameterSet v = spec.Complete(params);
-    CheckPairForOpenCv(kName, pair);
+    CheckPairForOpenCv(kOpenCvBmName, pair);
     spec.CheckValid(v, pair.size());
 
     // Every setter on every call: the instance carries no configuration between calls.
@@ -70,10 +70,10 @@ class OpenCvBm final : public Matcher {
     try {
       bm_->compute(pair.left, pair.right, disp16);
     } catch (const cv::Exception& e) {
-      throw ComputeError(ComputeErrorMessage(kName, pair, spec, v, e.what()));
+      throw ComputeError(ComputeErrorMessage(kOpenCvBmName, pair, spec, v, e.what()));
     }
     if (disp16.type() != CV_16SC1 || disp16.size() != pair.size() || disp16.data != padded.data) {
-      throw ComputeError(ComputeErrorMessage(kName, pair, spec, v,
+      throw ComputeError(ComputeErrorMessage(kOpenCvBmName, pair, spec, v,
                                              "OpenCV did not write into the output buffer given"));
     }
     return Disparity::FromFixedPoint(disp16, min_disparity);

@@ -17,7 +17,7 @@
 namespace stereoloop::matchers {
 namespace {
 
-constexpr const char* kName = "opencv-sgbm";
+constexpr const char* kOpenCvSgbmName = "opencv-sgbm";
 
 ParameterSpec MakeSgbmSpec() {
   std::vector<Parameter> p = {
@@ -96,7 +96,7 @@ ParameterSpec MakeSgbmSpec() {
                             std::to_string(needed) + " px); lower numDisparities";
                      return false;
                    }});
-  return ParameterSpec(kName, std::move(p), std::move(rules));
+  return ParameterSpec(kOpenCvSgbmName, std::move(p), std::move(rules));
 }
 
 const ParameterSpec& SgbmSpec() {
@@ -130,7 +130,7 @@ class OpenCvSgbm final : public Matcher {
   Disparity Compute(const StereoPair& pair, const ParameterSet& params) override {
     const ParameterSpec& spec = Spec();
     const ParameterSet v = spec.Complete(params);
-    CheckPairForOpenCv(kName, pair);
+    CheckPairForOpenCv(kOpenCvSgbmName, pair);
     spec.CheckValid(v, pair.size());
 
     // Every setter on every call: the instance carries no configuration between calls.
@@ -140,11 +140,11 @@ class OpenCvSgbm final : public Matcher {
     try {
       sgbm_->compute(pair.left, pair.right, disp16);
     } catch (const cv::Exception& e) {
-      throw ComputeError(ComputeErrorMessage(kName, pair, spec, v, e.what()));
+      throw ComputeError(ComputeErrorMessage(kOpenCvSgbmName, pair, spec, v, e.what()));
     }
     if (disp16.type() != CV_16SC1 || disp16.size() != pair.size()) {
       throw ComputeError(
-          ComputeErrorMessage(kName, pair, spec, v, "unexpected output type or size"));
+          ComputeErrorMessage(kOpenCvSgbmName, pair, spec, v, "unexpected output type or size"));
     }
     return Disparity::FromFixedPoint(disp16, IntValue(v, "minDisparity"));
   }

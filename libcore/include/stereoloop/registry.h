@@ -93,10 +93,12 @@ struct Registrar {
 #define STEREOLOOP_CONCAT_INNER(a, b) a##b
 #define STEREOLOOP_CONCAT(a, b) STEREOLOOP_CONCAT_INNER(a, b)
 
-// Registers `Class` (default-constructible) as a plugin of kind `Kind` under `name`.
+// Registers `Class` (default-constructible) as a plugin of kind `Kind` under `name`. The
+// registrar's name is made unique with __COUNTER__ (not __LINE__), so that registrations on the same
+// line of two files may share a translation unit (unity builds).
 #define STEREOLOOP_REGISTER(Kind, Class, name, help)                                       \
   namespace {                                                                              \
-  const ::stereoloop::Registrar<Kind> STEREOLOOP_CONCAT(stereoloop_registrar_, __LINE__)( \
+  const ::stereoloop::Registrar<Kind> STEREOLOOP_CONCAT(stereoloop_registrar_, __COUNTER__)( \
       name, help, []() -> std::unique_ptr<Kind> { return std::make_unique<Class>(); });    \
   }
 
