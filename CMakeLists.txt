@@ -31,48 +31,80 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # Sanitizers for every target: "address,undefined" (ASan + UBSan) or "thread" (TSan); empty = none.
 # UBSan stops at the first error (no recovery) so that a test fails rather than prints.
 set(STEREOLOOP_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread | empty")
-if(STEREOLOOP_SANITIZE)
-  if(NOT STEREOLOOP_SANITIZE MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
-    message(FATAL_ERROR "STEREOLOOP_SANITIZE='${STEREOLOOP_SANITIZE}': use address,undefined, "
+# libFuzzer (scripts/fuzz): clang only. The build is the ASan + UBSan build with coverage
+# instrumentation on top (-fsanitize=fuzzer-no-link), so that one clang build serves the test suite
+# under the sanitizers and the fuzz driver (scripts/test-sanitizers and scripts/fuzz share it); the
+# driver alone links libFuzzer (fuzz/CMakeLists.txt).
+option(STEREOLOOP_FUZZ "Build the libFuzzer driver stereoloop_fuzz (needs clang; implies ASan + UBSan)" OFF)
+set(_sl_sanitize "${STEREOLOOP_SANITIZE}")
+if(STEREOLOOP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STEREOLOOP_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++-14, or run scripts/fuzz")
+  endif()
+  if(STEREOLOOP_SANITIZE AND NOT STEREOLOOP_SANITIZE MATCHES "^(address,undefined|undefined,address)$")
+    message(FATAL_ERROR "STEREOLOOP_FUZZ builds with ASan + UBSan; STEREOLOOP_SANITIZE="
+                        "'${STEREOLOOP_SANITIZE}' does not go with it (leave it empty)")
+  endif()
+  set(_sl_sanitize "address,undefined")
+endif()
+# What the sanitizers are, for the tests (the install test passes them to the example build).
+set(STEREOLOOP_ACTIVE_SANITIZERS "${_sl_sanitize}")
+if(_sl_sanitize)
+  if(NOT _sl_sanitize MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
+    message(FATAL_ERROR "STEREOLOOP_SANITIZE='${_sl_sanitize}': use address,undefined, "
                         "address, undefined or thread")
   endif()
-  add_compile_options(-fsanitize=${STEREOLOOP_SANITIZE} -fno-omit-frame-pointer)
-  if(STEREOLOOP_SANITIZE MATCHES "undefined")
+  add_compile_options(-fsanitize=${_sl_sanitize} -fno-omit-frame-pointer)
+  if(_sl_sanitize MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
-  add_link_options(-fsanitize=${STEREOLOOP_SANITIZE})
+  add_link_options(-fsanitize=${_sl_sanitize})
   # An interpreter that is not instrumented (the Python tests) must load the runtime first, and
   # libstdc++ with it: the runtime's __cxa_throw interceptor looks the real one up at start-up,
   # before the extension module would bring libstdc++ in (else the first C++ exception aborts).
-  set(_runtime "")
-  if(STEREOLOOP_SANITIZE MATCHES "address")
-    set(_runtime libasan.so)
-  elseif(STEREOLOOP_SANITIZE STREQUAL "thread")
-    set(_runtime libtsan.so)
+  # GCC's runtimes are libasan.so / libtsan.so; clang's shared ASan runtime (which carries UBSan's
+  # handlers and the coverage callbacks' defaults too) sits in its resource directory.
+  set(_runtime_path "")
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    if(_sl_sanitize MATCHES "address")
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-resource-dir
+                      OUTPUT_VARIABLE _resource_dir OUTPUT_STRIP_TRAILING_WHITESPACE)
+      set(_runtime_path "${_resource_dir}/lib/linux/libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so")
+      # Every executable uses that shared runtime too (clang links a static copy by default): the
+      # CLI that the preloaded Python tests start would otherwise find two ASan runtimes in one
+      # process and refuse to run.
+      set(_shared_runtime -shared-libasan "-Wl,-rpath,${_resource_dir}/lib/linux")
+      add_link_options(${_shared_runtime})
+      # How a consumer of this build's libraries links (the install test's example).
+      string(JOIN " " STEREOLOOP_SANITIZER_EXTRA_LINK_FLAGS ${_shared_runtime})
+    elseif(_sl_sanitize STREQUAL "thread")
+      message(FATAL_ERROR "STEREOLOOP_SANITIZE=thread is set up for GCC (scripts/test-sanitizers)")
+    endif()
+  else()
+    set(_runtime "")
+    if(_sl_sanitize MATCHES "address")
+      set(_runtime libasan.so)
+    elseif(_sl_sanitize STREQUAL "thread")
+      set(_runtime libtsan.so)
+    endif()
+    if(_runtime)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_runtime}
+                      OUTPUT_VARIABLE _runtime_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    endif()
   endif()
-  if(_runtime)
-    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_runtime}
-                    OUTPUT_VARIABLE _runtime_path OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(_runtime_path)
+    if(NOT EXISTS "${_runtime_path}")
+      message(FATAL_ERROR "the sanitizer runtime '${_runtime_path}' is missing: install clang's "
+                          "runtime (scripts/setup fuzz) or GCC's (libasan8, libtsan2)")
+    endif()
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
                     OUTPUT_VARIABLE _stdcxx_path OUTPUT_STRIP_TRAILING_WHITESPACE)
     set(STEREOLOOP_SANITIZER_PRELOAD "${_runtime_path}:${_stdcxx_path}")
   endif()
 endif()
-
-# libFuzzer build (scripts/fuzz): clang only; every target gets coverage instrumentation and
-# ASan + UBSan, the fuzz driver links libFuzzer (fuzz/CMakeLists.txt).
-option(STEREOLOOP_FUZZ "Build the libFuzzer driver stereoloop_fuzz (needs clang)" OFF)
 if(STEREOLOOP_FUZZ)
-  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "STEREOLOOP_FUZZ needs clang (libFuzzer): configure with "
-                        "-DCMAKE_CXX_COMPILER=clang++, or run scripts/fuzz")
-  endif()
-  if(STEREOLOOP_SANITIZE)
-    message(FATAL_ERROR "STEREOLOOP_FUZZ already enables ASan + UBSan; leave STEREOLOOP_SANITIZE empty")
-  endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # Output binaries next to each other so the CLI and the tests find plugin modules predictably.

@@ -100,7 +100,9 @@ set_target_properties(stereoloop_toy_metric PROPERTIES
 gtest_discover_tests(stereoloop_tests
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "STEREOLOOP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  # The label lets scripts/test-sanitizers run the other tests through ctest (-LE gtest) while it
+  # runs these inside the binary, in shards.
+  PROPERTIES ENVIRONMENT "STEREOLOOP_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS gtest)
 
 # The installed package from the outside: install into a fresh prefix, build examples/embed
 # against it, run it (about 30 s; needs the whole build, including the plugin module).
@@ -108,6 +110,9 @@ add_test(NAME install_and_embed_example
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
           "-DPYTHON=$<$<TARGET_EXISTS:stereoloop_python>:${STEREOLOOP_PYTHON_EXECUTABLE}>"
-          "-DSANITIZE=${STEREOLOOP_SANITIZE}" "-DSANITIZER_PRELOAD=${STEREOLOOP_SANITIZER_PRELOAD}"
+          "-DSANITIZE=${STEREOLOOP_ACTIVE_SANITIZERS}"
+          "-DSANITIZER_PRELOAD=${STEREOLOOP_SANITIZER_PRELOAD}"
+          "-DCOMPILER=${CMAKE_CXX_COMPILER}"
+          "-DSANITIZER_EXTRA_LINK_FLAGS=${STEREOLOOP_SANITIZER_EXTRA_LINK_FLAGS}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/install_example_test.cmake)
 set_tests_properties(install_and_embed_example PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

@@ -32,11 +32,15 @@ endforeach()
 
 # The example sees nothing of the build tree: no plugin path, only the prefix.
 set(ENV{STEREOLOOP_PLUGIN_PATH} "")
-# A sanitized package needs its consumers to link the sanitizer runtime too.
+# A sanitized package needs its consumers to link the sanitizer runtime too, that of the
+# compiler that built it.
 set(example_flags "")
+if(COMPILER)
+  list(APPEND example_flags "-DCMAKE_CXX_COMPILER=${COMPILER}")
+endif()
 if(SANITIZE)
-  set(example_flags "-DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}"
-                    "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE}")
+  list(APPEND example_flags "-DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}"
+       "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE} ${SANITIZER_EXTRA_LINK_FLAGS}")
 endif()
 run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/examples/embed" -B "${WORK_DIR}/build"
     -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}" ${example_flags})

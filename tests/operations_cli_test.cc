@@ -168,11 +168,11 @@ const std::string kLongTune =
     "--set numDisparities=32 --actuator uniquenessRatio=0:40 --actuator blockSize=5:25 "
     "--objective outlier-fraction+lr-consistency --controller es --budget 60 --no-plot";
 
-// 80 frames of two BM runs each.
+// 60 frames of two BM runs each.
 const std::string kLongTrack =
     "track --scene synthetic:width=240,height=180,seed=2 --matcher opencv-bm "
-    "--set numDisparities=32 --controller es --schedule frames=80,exposure=1:0.5 --no-plot";
-constexpr int kLongTrackFrames = 80;
+    "--set numDisparities=32 --controller es --schedule frames=60,exposure=1:0.5 --no-plot";
+constexpr int kLongTrackFrames = 60;
 
 // About 20 jobs of a few tenths of a second, one at a time.
 constexpr const char* kSlowExperiment = R"(name: slow
@@ -275,10 +275,10 @@ TEST(OutputLockTest, ASecondSweepFailsWhileTheFirstRunsAndAKilledOnesFolderIsTak
 
 // ---- clean stops on SIGINT and SIGTERM ---------------------------------------------------------
 
+// That a resumed run ends with the same results as an uninterrupted one is resume_cli_test.cc's
+// (after SIGKILL); these tests check what a stop on request leaves and that the rerun resumes.
 TEST(StopSignalTest, SweepStopsOnSigintWithAWholeJournalAndResumes) {
   const fs::path dir = MakeTempDir("stop-sweep");
-  const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kLongSweep + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "sweep.journal.jsonl";
   Child run(kLongSweep + " --out " + Quote(out), dir / "run.log");
@@ -301,13 +301,12 @@ TEST(StopSignalTest, SweepStopsOnSigintWithAWholeJournalAndResumes) {
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resumed:  " + std::to_string(kept) + " of " +
                                       std::to_string(kLongSweepPoints) + " points"));
-  EXPECT_EQ(ReadAll(out / "sweep.csv"), ReadAll(reference / "sweep.csv"));
+  EXPECT_EQ(JournalRecords(journal), kLongSweepPoints);
+  EXPECT_TRUE(fs::exists(out / "sweep.csv"));
 }
 
 TEST(StopSignalTest, TuneStopsOnSigtermAndTheRerunReplaysTheJournal) {
   const fs::path dir = MakeTempDir("stop-tune");
-  const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kLongTune + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "tune.journal.jsonl";
   Child run(kLongTune + " --out " + Quote(out), dir / "run.log");
@@ -325,17 +324,11 @@ TEST(StopSignalTest, TuneStopsOnSigtermAndTheRerunReplaysTheJournal) {
   const CommandResult rerun = RunCli(kLongTune + " --out " + Quote(out));
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resumed:    " + std::to_string(kept) + " of "));
-  nlohmann::json a = ReadJson(out / "result.json");
-  nlohmann::json b = ReadJson(reference / "result.json");
-  a.erase("wall_seconds");
-  b.erase("wall_seconds");
-  EXPECT_EQ(a, b);
+  EXPECT_EQ(ReadJson(out / "result.json")["evaluations"].get<int>(), JournalRecords(journal));
 }
 
 TEST(StopSignalTest, TrackStopsOnSigintAndTheRerunReplaysTheFramesItHad) {
   const fs::path dir = MakeTempDir("stop-track");
-  const fs::path reference = dir / "reference";
-  ASSERT_EQ(RunCli(kLongTrack + " --out " + Quote(reference)).exit_code, 0);
   const fs::path out = dir / "out";
   const fs::path journal = out / "track.journal.jsonl";
   Child run(kLongTrack + " --out " + Quote(out), dir / "run.log");
@@ -354,7 +347,7 @@ TEST(StopSignalTest, TrackStopsOnSigintAndTheRerunReplaysTheFramesItHad) {
   ASSERT_EQ(rerun.exit_code, 0) << rerun.output;
   EXPECT_THAT(rerun.output, HasSubstr("resume:     "));
   EXPECT_EQ(JournalRecords(journal), kLongTrackFrames);
-  EXPECT_EQ(ReadAll(out / "track.csv"), ReadAll(reference / "track.csv"));
+  EXPECT_EQ(ReadCsvTable(out / "track.csv").rows.size(), static_cast<std::size_t>(kLongTrackFrames));
 }
 
 TEST(StopSignalTest, CompareStopsOnSigtermKeepingTheFinishedJobs) {

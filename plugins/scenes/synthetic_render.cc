@@ -208,7 +208,13 @@ class Scene {
     std::mt19937 rng(seed ^ 0x9e3779b9u);
     const auto offset = [&] {
       const auto u = [&] { return (rng() >> 8) * (64.0 / 16777215.0); };
-      return Vec3(u(), u(), u());
+      // One draw per statement: the order in which a call's arguments are evaluated is
+      // unspecified (GCC goes right to left, clang left to right), and Vec3(u(), u(), u()) made
+      // the scene differ between compilers. This is GCC's order, so the scene stays as it was.
+      const double z = u();
+      const double y = u();
+      const double x = u();
+      return Vec3(x, y, z);
     };
     for (int k = 0; k < kOctaves; ++k) octave_offset_[k] = offset();
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -179,6 +180,28 @@ double MaxAbsDiff(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
   double worst = 0.0;
   cv::minMaxLoc(diff, nullptr, &worst, nullptr, nullptr, mask);
   return worst;
+}
+
+// The default scene is the same image whatever compiled it: its pixels' FNV-1a 64 (type, size,
+// then row by row, as run fingerprints hash images) against the values the GCC build gives. A
+// call like Vec3(u(), u(), u()) whose arguments draw random numbers once made clang's scene
+// differ (argument evaluation order is unspecified); the sanitizer suite, built with clang, runs
+// this test too.
+TEST_F(SyntheticScene, DefaultSceneIsTheSameWhateverCompiledIt) {
+  const auto hash = [](const cv::Mat& image) {
+    std::uint64_t h = 14695981039346656037ull;
+    const auto mix = [&](const void* bytes, std::size_t size) {
+      for (std::size_t i = 0; i < size; ++i) {
+        h = (h ^ static_cast<const unsigned char*>(bytes)[i]) * 1099511628211ull;
+      }
+    };
+    const int header[3] = {image.type(), image.rows, image.cols};
+    mix(header, sizeof header);
+    for (int r = 0; r < image.rows; ++r) mix(image.ptr(r), image.cols * image.elemSize());
+    return h;
+  };
+  EXPECT_EQ(hash(Default().left), 0x153ca60a05ab8ed5ull);
+  EXPECT_EQ(hash(Default().right), 0xe69c94a3ac7ceaefull);
 }
 
 TEST_F(SyntheticScene, GainAndGammaActOnBothViews) {
