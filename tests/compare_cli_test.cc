@@ -335,24 +335,7 @@ TEST(CompareCliTest, RerunAfterAnInterruptedRunEqualsAnUninterruptedOne) {
 // second, one at a time) for the kills to land mid-run.
 TEST(CompareCliTest, KilledTwiceAndRerunEqualsAnUninterruptedRun) {
   const fs::path dir = MakeTempDir("compare-sigkill");
-  const fs::path file = WriteFile(dir, "slow.yaml", R"(name: slow
-scenes:
-  - synthetic:width=320,height=240,seed=1
-  - synthetic:width=320,height=240,seed=2
-matchers:
-  - {name: opencv-bm, set: {numDisparities: 32, blockSize: 9}}
-actuators:
-  - [uniquenessRatio=0:30]
-  - [uniquenessRatio=0:30, blockSize=5:15]
-objectives:
-  - {expression: "outlier-fraction+lr-consistency", label: mix}
-controllers:
-  - es
-  - nlopt:LN_SBPLX
-budget: 25
-oracle: {metric: gt-bad-2, max_points: 30}
-baselines: {ros: false}
-)");
+  const fs::path file = WriteFile(dir, "slow.yaml", kSlowExperiment);
   const fs::path reference = dir / "reference";
   ASSERT_EQ(Compare(Quote(file) + " --out " + Quote(reference) + " --jobs 1 --no-plot").exit_code,
             0);

@@ -19,6 +19,28 @@ inline std::string Quote(const std::filesystem::path& p) { return "'" + p.string
 inline constexpr const char* kScene = "--scene synthetic:width=160,height=120";
 inline constexpr const char* kBm = "--matcher opencv-bm --set numDisparities=32 --set blockSize=11";
 
+// An experiment slow enough for a signal or a kill to land mid-run: about 20 jobs (two synthetic
+// scenes, BM with one and two actuators, es and SBPLX, the gt-bad-2 oracle) of a few tenths of
+// a second each, one at a time.
+inline constexpr const char* kSlowExperiment = R"(name: slow
+scenes:
+  - synthetic:width=320,height=240,seed=1
+  - synthetic:width=320,height=240,seed=2
+matchers:
+  - {name: opencv-bm, set: {numDisparities: 32, blockSize: 9}}
+actuators:
+  - [uniquenessRatio=0:30]
+  - [uniquenessRatio=0:30, blockSize=5:15]
+objectives:
+  - {expression: "outlier-fraction+lr-consistency", label: mix}
+controllers:
+  - es
+  - nlopt:LN_SBPLX
+budget: 25
+oracle: {metric: gt-bad-2, max_points: 30}
+baselines: {ros: false}
+)";
+
 // Writes `text` to DIR/NAME (creating DIR) and returns the path.
 inline std::filesystem::path WriteFile(const std::filesystem::path& dir, const std::string& name,
                                        const std::string& text) {

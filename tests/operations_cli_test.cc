@@ -174,25 +174,6 @@ const std::string kLongTrack =
     "--set numDisparities=32 --controller es --schedule frames=60,exposure=1:0.5 --no-plot";
 constexpr int kLongTrackFrames = 60;
 
-// About 20 jobs of a few tenths of a second, one at a time.
-constexpr const char* kSlowExperiment = R"(name: slow
-scenes:
-  - synthetic:width=320,height=240,seed=1
-  - synthetic:width=320,height=240,seed=2
-matchers:
-  - {name: opencv-bm, set: {numDisparities: 32, blockSize: 9}}
-actuators:
-  - [uniquenessRatio=0:30]
-  - [uniquenessRatio=0:30, blockSize=5:15]
-objectives:
-  - {expression: "outlier-fraction+lr-consistency", label: mix}
-controllers:
-  - es
-  - nlopt:LN_SBPLX
-budget: 25
-oracle: {metric: gt-bad-2, max_points: 30}
-baselines: {ros: false}
-)";
 
 // ---- locked output folders ----------------------------------------------------------------------
 
