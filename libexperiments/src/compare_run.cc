@@ -65,8 +65,7 @@ CompareResult Merge(const CompareOptions& options, std::ostream* log) {
   const fs::path jobs_dir = out / "jobs";
   EnsureOutputDirectory(jobs_dir);
   // Held until the reports are written: a second run into the folder fails at once.
-  const OutputLock lock(out, "compare --merge");
-  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
+  const auto lock = LockOutputFolder(out, "compare --merge");
   int copied = 0;
   for (const auto& job : matrix.at("jobs")) {
     const std::string name = job.at("id").get<std::string>() + ".json";
@@ -137,10 +136,8 @@ CompareResult Run(const CompareOptions& options, std::ostream* log) {
     result.jobs = static_cast<int>(mine.size());
     return result;
   }
-  EnsureOutputDirectory(out);
   // Held until the reports are written: a second run into the folder fails at once.
-  const OutputLock lock(out, "compare");
-  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
+  const auto lock = LockOutputFolder(out, "compare");
   Json matrix = MatrixJson(experiment, jobs);
   if (!options.shard.empty()) matrix["shard"] = options.shard;
   WriteTextAtomically(out / "experiment.json", DumpJson(matrix));

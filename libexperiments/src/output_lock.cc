@@ -8,9 +8,11 @@
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "stereoloop/error.h"
+#include "stereoloop/io.h"
 
 namespace fs = std::filesystem;
 
@@ -118,6 +120,13 @@ OutputLock::~OutputLock() {
   // behind and a lock file in a folder means a run that is running or was killed.
   ::unlink(path_.c_str());
   ::close(fd_);  // Releases the flock.
+}
+
+std::unique_ptr<OutputLock> LockOutputFolder(const fs::path& dir, const std::string& command) {
+  EnsureOutputDirectory(dir);
+  auto lock = std::make_unique<OutputLock>(dir, command);
+  if (!lock->note().empty()) std::cerr << "note: " << lock->note() << "\n";
+  return lock;
 }
 
 }  // namespace stereoloop::experiments

@@ -375,10 +375,8 @@ TrackOutcome RunTrack(TrackOptions options, std::ostream* log) {
   TrackPlan plan;
   Plan(&options, &plan);
   const fs::path out_dir(options.out);
-  EnsureOutputDirectory(out_dir);
   // Held until result.json is written: a second run into the folder fails at once.
-  const OutputLock lock(out_dir, "track");
-  if (!lock.note().empty()) std::cerr << "note: " << lock.note() << "\n";
+  const auto lock = LockOutputFolder(out_dir, "track");
   if (log) PrintPlan(options, plan, *log);
   const TrackJournals journals = OpenJournals(options, plan, log);
   const std::vector<FrameResult> results = RunFrames(options, plan, journals);

@@ -447,12 +447,8 @@ TuneOutcome RunTune(TuneOptions options, std::ostream* log) {
   TunePlan plan;
   Plan(&options, &plan);
   // Held until result.json is written: a second run into the folder fails at once.
-  std::optional<OutputLock> lock;
-  if (!options.out.empty()) {
-    EnsureOutputDirectory(options.out);
-    lock.emplace(options.out, "tune");
-    if (!lock->note().empty()) std::cerr << "note: " << lock->note() << "\n";
-  }
+  const std::unique_ptr<OutputLock> lock =
+      options.out.empty() ? nullptr : LockOutputFolder(options.out, "tune");
   if (log) PrintPlan(plan, options.loop.seed, *log);
   std::unique_ptr<PlantJournal> journal;
   if (!options.out.empty()) journal = OpenJournal(options, plan, log);

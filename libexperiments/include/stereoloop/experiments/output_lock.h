@@ -12,6 +12,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 
 namespace stereoloop::experiments {
@@ -41,5 +42,11 @@ class OutputLock {
   int fd_ = -1;
   std::string note_;
 };
+
+// What every run does before it writes into its --out: creates `dir` (EnsureOutputDirectory),
+// locks it for `command`, and says on stderr ("note: took over ...") when a killed run had left it
+// locked. Throws as EnsureOutputDirectory and OutputLock do.
+std::unique_ptr<OutputLock> LockOutputFolder(const std::filesystem::path& dir,
+                                             const std::string& command);
 
 }  // namespace stereoloop::experiments
