@@ -36,7 +36,9 @@ set(STEREOLOOP_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread 
 # under the sanitizers and the fuzz driver (scripts/test-sanitizers and scripts/fuzz share it); the
 # driver alone links libFuzzer (fuzz/CMakeLists.txt).
 option(STEREOLOOP_FUZZ "Build the libFuzzer driver stereoloop_fuzz (needs clang; implies ASan + UBSan)" OFF)
-set(_sl_sanitize "${STEREOLOOP_SANITIZE}")
+# The sanitizers in effect (the install test passes them to the example build): STEREOLOOP_SANITIZE,
+# or ASan + UBSan for STEREOLOOP_FUZZ.
+set(STEREOLOOP_ACTIVE_SANITIZERS "${STEREOLOOP_SANITIZE}")
 if(STEREOLOOP_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "STEREOLOOP_FUZZ needs clang (libFuzzer): configure with "
@@ -46,20 +48,18 @@ if(STEREOLOOP_FUZZ)
     message(FATAL_ERROR "STEREOLOOP_FUZZ builds with ASan + UBSan; STEREOLOOP_SANITIZE="
                         "'${STEREOLOOP_SANITIZE}' does not go with it (leave it empty)")
   endif()
-  set(_sl_sanitize "address,undefined")
+  set(STEREOLOOP_ACTIVE_SANITIZERS "address,undefined")
 endif()
-# What the sanitizers are, for the tests (the install test passes them to the example build).
-set(STEREOLOOP_ACTIVE_SANITIZERS "${_sl_sanitize}")
-if(_sl_sanitize)
-  if(NOT _sl_sanitize MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
-    message(FATAL_ERROR "STEREOLOOP_SANITIZE='${_sl_sanitize}': use address,undefined, "
+if(STEREOLOOP_ACTIVE_SANITIZERS)
+  if(NOT STEREOLOOP_ACTIVE_SANITIZERS MATCHES "^(address,undefined|undefined,address|address|undefined|thread)$")
+    message(FATAL_ERROR "STEREOLOOP_SANITIZE='${STEREOLOOP_ACTIVE_SANITIZERS}': use address,undefined, "
                         "address, undefined or thread")
   endif()
-  add_compile_options(-fsanitize=${_sl_sanitize} -fno-omit-frame-pointer)
-  if(_sl_sanitize MATCHES "undefined")
+  add_compile_options(-fsanitize=${STEREOLOOP_ACTIVE_SANITIZERS} -fno-omit-frame-pointer)
+  if(STEREOLOOP_ACTIVE_SANITIZERS MATCHES "undefined")
     add_compile_options(-fno-sanitize-recover=undefined)
   endif()
-  add_link_options(-fsanitize=${_sl_sanitize})
+  add_link_options(-fsanitize=${STEREOLOOP_ACTIVE_SANITIZERS})
   # An interpreter that is not instrumented (the Python tests) must load the runtime first, and
   # libstdc++ with it: the runtime's __cxa_throw interceptor looks the real one up at start-up,
   # before the extension module would bring libstdc++ in (else the first C++ exception aborts).
@@ -67,7 +67,7 @@ if(_sl_sanitize)
   # handlers and the coverage callbacks' defaults too) sits in its resource directory.
   set(_runtime_path "")
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    if(_sl_sanitize MATCHES "address")
+    if(STEREOLOOP_ACTIVE_SANITIZERS MATCHES "address")
       execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-resource-dir
                       OUTPUT_VARIABLE _resource_dir OUTPUT_STRIP_TRAILING_WHITESPACE)
       set(_runtime_path "${_resource_dir}/lib/linux/libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so")
@@ -78,14 +78,14 @@ if(_sl_sanitize)
       add_link_options(${_shared_runtime})
       # How a consumer of this build's libraries links (the install test's example).
       string(JOIN " " STEREOLOOP_SANITIZER_EXTRA_LINK_FLAGS ${_shared_runtime})
-    elseif(_sl_sanitize STREQUAL "thread")
+    elseif(STEREOLOOP_ACTIVE_SANITIZERS STREQUAL "thread")
       message(FATAL_ERROR "STEREOLOOP_SANITIZE=thread is set up for GCC (scripts/test-sanitizers)")
     endif()
   else()
     set(_runtime "")
-    if(_sl_sanitize MATCHES "address")
+    if(STEREOLOOP_ACTIVE_SANITIZERS MATCHES "address")
       set(_runtime libasan.so)
-    elseif(_sl_sanitize STREQUAL "thread")
+    elseif(STEREOLOOP_ACTIVE_SANITIZERS STREQUAL "thread")
       set(_runtime libtsan.so)
     endif()
     if(_runtime)
