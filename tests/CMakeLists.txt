@@ -37,6 +37,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/plugins/metrics/density_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/gt_metrics_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/confidence_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/metrics/confidence_features_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/lr_consistency_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/metric_evaluation_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/metrics/outlier_fraction_test.cc

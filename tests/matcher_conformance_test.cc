@@ -202,6 +202,8 @@ Disparity DeepCopy(const Disparity& d) {
   out.value = d.value.clone();
   out.valid = d.valid.clone();
   out.uniqueness_margin = d.uniqueness_margin.clone();
+  out.best_cost = d.best_cost.clone();
+  out.cost_curvature = d.cost_curvature.clone();
   out.roi = d.roi;
   return out;
 }

@@ -149,7 +149,7 @@ const std::vector<std::string> kNoFolderSources = {"synthetic"};
 // mistake there and is refused whatever its value.
 const std::vector<std::string> kComputedGtSources = {"synthetic"};
 
-bool Contains(const std::vector<std::string>& v, const std::string& s) {
+bool IsListed(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
 }
 
@@ -300,7 +300,7 @@ class FolderSourceContract : public ::testing::TestWithParam<std::string>,
 // ---- every source ----------------------------------------------------------------------------
 
 TEST_P(SceneSourceContract, IsKnownToThisSuite) {
-  EXPECT_TRUE(LayoutOf(GetParam()) != nullptr || Contains(kNoFolderSources, GetParam()))
+  EXPECT_TRUE(LayoutOf(GetParam()) != nullptr || IsListed(kNoFolderSources, GetParam()))
       << "scene source '" << GetParam()
       << "' is registered but the conformance suite has no folder layout for it: add one to "
          "Layouts() in tests/scene_source_conformance_test.cc, or list it in kNoFolderSources";
@@ -377,7 +377,7 @@ TEST_P(SceneSourceContract, BadGtScaleOverridesAreRejected) {
   const fs::path dir = layout != nullptr ? MakeFolder(*layout, "gt") : fs::path();
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> bad = {0.0, -0.0, -1.0, -4.0, std::nan(""), inf, -inf};
-  if (Contains(kComputedGtSources, GetParam())) bad.push_back(4.0);  // Any override.
+  if (IsListed(kComputedGtSources, GetParam())) bad.push_back(4.0);  // Any override.
   for (double scale : bad) {
     SCOPED_TRACE("gt_scale = " + std::to_string(scale));
     const std::string m =

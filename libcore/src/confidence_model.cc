@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <mutex>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/core/utility.hpp>
 #include <yaml-cpp/yaml.h>
 
@@ -126,17 +127,47 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
                           " features was given " + InputsName(features.inputs()) + " features");
   }
   const cv::Mat& valid = features.valid();
-  cv::Mat out = cv::Mat::zeros(valid.size(), CV_32FC1);
-  cv::parallel_for_(cv::Range(0, valid.rows), [&](const cv::Range& rows) {
-    int bins[16];
-    for (int y = rows.start; y < rows.end; ++y) {
-      const uchar* ok = valid.ptr<uchar>(y);
-      float* p = out.ptr<float>(y);
-      for (int x = 0; x < valid.cols; ++x) {
-        if (!ok[x]) continue;
-        features.Bins(x, y, bins);
-        p[x] = Calibrate(Score(bins));
+  cv::Mat out(valid.size(), CV_32FC1);
+  const std::vector<FeatureDefinition>& definitions = features.definitions();
+  const int n = feature_count_;
+  const float* tables = tables_.data();
+  const float* lookup = lookup_.data();
+  const float lookup_lo = lookup_lo_, lookup_scale = lookup_scale_;
+  const float last_entry = static_cast<float>(lookup_.size() - 1);
+  features.ForEachRow([&](const FeatureRow& row) {
+    const int w = row.width;
+    // Each feature's bins for the whole row, as offsets into `tables` (j * kFeatureBins + bin):
+    // FeatureBin's arithmetic, by vectors; NaN (never expected) fails 0 < t and lands in bin 0.
+    thread_local std::vector<int> offsets;
+    offsets.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(w));
+    for (int j = 0; j < n; ++j) {
+      const FeatureDefinition& f = definitions[static_cast<std::size_t>(j)];
+      const float* v = row.values[static_cast<std::size_t>(j)];
+      int* o = offsets.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(w);
+      const cv::v_float32x4 lo = cv::v_setall_f32(f.lo),
+                            scale = cv::v_setall_f32(kFeatureBins / (f.hi - f.lo)),
+                            zero = cv::v_setzero_f32(),
+                            last = cv::v_setall_f32(kFeatureBins - 1.0f);
+      const cv::v_int32x4 base = cv::v_setall_s32(j * kFeatureBins);
+      int x = 0;
+      for (; x + 4 <= w; x += 4) {
+        const cv::v_float32x4 t = cv::v_min(last, cv::v_max(zero, (cv::v_load(v + x) - lo) * scale));
+        cv::v_store(o + x, cv::v_trunc(t) + base);  // t >= 0: truncation is floor.
       }
+      for (; x < w; ++x) o[x] = j * kFeatureBins + FeatureBin(f, v[x]);
+    }
+    float* p = out.ptr<float>(row.y);
+    for (int x = 0; x < w; ++x) {
+      if (!row.valid[x]) {
+        p[x] = 0.0f;
+        continue;
+      }
+      float score = bias_;
+      const int* o = offsets.data() + x;
+      for (int j = 0; j < n; ++j) score += tables[o[static_cast<std::size_t>(j) * static_cast<std::size_t>(w)]];
+      // Calibrate(), inlined.
+      const float t = (score - lookup_lo) * lookup_scale;
+      p[x] = lookup[static_cast<int>(std::clamp(t + 0.5f, 0.0f, last_entry))];
     }
   });
   return out;
@@ -312,7 +343,9 @@ namespace {
 // exists for the family, else the disparity-only model.
 FeatureInputs InputsFor(const Observation& observation, const std::string& family) {
   const Disparity& d = observation.disparity();
-  if (d.best_cost.empty() || d.uniqueness_margin.empty()) return FeatureInputs::kDisparity;
+  if (d.best_cost.empty() || d.uniqueness_margin.empty() || d.cost_curvature.empty()) {
+    return FeatureInputs::kDisparity;
+  }
   std::error_code ec;
   const fs::path costs =
       ConfidenceModelFolder() / ConfidenceModelFileName(family, FeatureInputs::kDisparityAndCosts);

@@ -94,16 +94,28 @@ void CollectScene(const ConfidenceTrainOptions& o, const ConfidenceScene& scene,
       }
     }
     const std::size_t k = std::min<std::size_t>(pixels.size(), static_cast<std::size_t>(pixels_per_map));
-    for (std::size_t i = 0; i < k; ++i) {  // A partial Fisher-Yates shuffle.
+    // The sampled pixels (a partial Fisher-Yates shuffle), by row, with their slots.
+    std::vector<std::vector<std::pair<int, std::size_t>>> by_row(static_cast<std::size_t>(valid.rows));
+    const std::size_t first = samples->good.size();
+    for (std::size_t i = 0; i < k; ++i) {
       std::uniform_int_distribution<std::size_t> pick(i, pixels.size() - 1);
       std::swap(pixels[i], pixels[pick(rng)]);
       const cv::Point p = pixels[i];
-      const std::size_t at = samples->bins.size();
-      samples->bins.resize(at + static_cast<std::size_t>(features));
-      f.Bins(p.x, p.y, samples->bins.data() + at);
+      by_row[static_cast<std::size_t>(p.y)].emplace_back(p.x, first + i);
       samples->good.push_back(std::abs(d.at<float>(p) - gt.at<float>(p)) <= kGoodPx ? 1 : 0);
       samples->scene.push_back(scene_index);
     }
+    samples->bins.resize(samples->good.size() * static_cast<std::size_t>(features));
+    const std::vector<FeatureDefinition>& definitions = f.definitions();
+    f.ForEachRow([&](const FeatureRow& row) {
+      for (const auto& [x, slot] : by_row[static_cast<std::size_t>(row.y)]) {
+        int* out = samples->bins.data() + slot * static_cast<std::size_t>(features);
+        for (int j = 0; j < features; ++j) {
+          out[j] = FeatureBin(definitions[static_cast<std::size_t>(j)],
+                              row.values[static_cast<std::size_t>(j)][x]);
+        }
+      }
+    });
     if (progress) progress->Advance();
   }
 }

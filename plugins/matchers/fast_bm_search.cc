@@ -140,6 +140,7 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
     int* out_best = out->best.ptr<int>(y);
     uchar* out_ratio = out->rejecting_ratio.ptr<uchar>(y);
     float* out_margin = out->margin.ptr<float>(y);
+    int* out_curvature = out->curvature.ptr<int>(y);
     float* out_value = out->value.ptr<float>(y);
 
     std::fill(sad, sad + nd, T(0));
@@ -184,6 +185,7 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       out_disp[x] = disp16;
       out_value[x] = static_cast<float>(disp16) * 0.0625f;  // Exact: d16 / 16 in float.
       out_best[x] = best;
+      out_curvature[x] = pn + nn - 2 * best;
       StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
     }
   }
@@ -212,7 +214,8 @@ void ZeroOutsideSearch(const BmGeometry& g, cv::Mat* m) {
 std::size_t SearchResult::Bytes() const {
   return disparity16.total() * disparity16.elemSize() + value.total() * value.elemSize() +
          best.total() * best.elemSize() + texture.total() * texture.elemSize() +
-         rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize();
+         rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize() +
+         curvature.total() * curvature.elemSize();
 }
 
 SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p,
@@ -223,6 +226,7 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
   if (reuse != nullptr) out = *reuse;  // Shares the buffers; create() below keeps them.
   out.disparity16.create(left.size(), CV_16SC1);
   out.best.create(left.size(), CV_32SC1);
+  out.curvature.create(left.size(), CV_32SC1);
   out.rejecting_ratio.create(left.size(), CV_8UC1);
   out.margin.create(left.size(), CV_32FC1);
   out.value.create(left.size(), CV_32FC1);

@@ -30,6 +30,9 @@ struct SearchResult {
   // uniqueness test compares), 0 outside the searched region; shared as
   // Disparity::uniqueness_margin like `value`.
   cv::Mat margin;
+  // CV_32SC1: SAD(d - 1) + SAD(d + 1) - 2 SAD(d) at the best d (the sub-pixel fit's neighbours,
+  // mirrored at the ends of the range), shared as Disparity::cost_curvature.
+  cv::Mat curvature;
 
   std::size_t Bytes() const;
 };

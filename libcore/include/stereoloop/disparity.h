@@ -25,6 +25,10 @@ struct Disparity {
   // pre-filtered images); meaningful only where valid. The cost features of the confidence model
   // read it (stereoloop/confidence_features.h).
   cv::Mat best_cost;
+  // Optional, from the same matchers: CV_32SC1, the cost curve's curvature at its minimum,
+  // SAD(d - 1) + SAD(d + 1) - 2 SAD(d) over the block (>= 0; the ends of the range mirrored as in
+  // the sub-pixel fit); meaningful only where valid. A flat minimum is an ambiguous match.
+  cv::Mat cost_curvature;
 
   cv::Size size() const { return value.size(); }
   int ValidCount() const;  // Valid pixels inside roi.
