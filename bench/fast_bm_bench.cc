@@ -29,6 +29,7 @@
 #include "matchers/fast_bm_cache.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/simd.h"
 #include "stereoloop/confidence_model.h"
 #include "stereoloop/observation.h"
 #include "stereoloop/scene.h"
@@ -137,23 +138,34 @@ void Register(const BenchScene& s, int threads) {
   // The learned confidence of OpenCV's default BM map (the budget: at most 0.5 of the
   // OpenCvBm row): features and model from the left and right maps (the right view's run is
   // made once, outside the loop), and the same with the right view's run, what a loop pays.
-  benchmark::RegisterBenchmark(("ConfidenceFromMaps" + suffix).c_str(),
-                               [&s, threads, base](benchmark::State& st) {
-                                 const StereoPair& pair = Pair(s);
-                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
-                                 const Observation o(pair, bm->Compute(pair, base), std::nullopt,
-                                                     MatchSource{bm.get(), base});
-                                 o.RightDisparity();
-                                 const auto model = FindConfidenceModel("bm", FeatureInputs::kDisparity);
-                                 WithThreads(threads, [&] {
-                                   for (auto _ : st) {
-                                     const ConfidenceFeatures f(o, FeatureInputs::kDisparity);
-                                     benchmark::DoNotOptimize(model->Predict(f));
-                                   }
-                                 });
-                               })
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
+  // With the best kernels this CPU has (stereoloop/simd.h), and with the baseline ones.
+  for (const SimdLevel level : {SupportedSimdLevel(), SimdLevel::kBaseline}) {
+    const std::string name = level == SupportedSimdLevel()
+                                 ? "ConfidenceFromMaps" + suffix
+                                 : "ConfidenceFromMapsBaselineSimd" + suffix;
+    if (level == SimdLevel::kBaseline && SupportedSimdLevel() == SimdLevel::kBaseline) break;
+    benchmark::RegisterBenchmark(name.c_str(),
+                                 [&s, threads, base, level](benchmark::State& st) {
+                                   const StereoPair& pair = Pair(s);
+                                   const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                   const Observation o(pair, bm->Compute(pair, base), std::nullopt,
+                                                       MatchSource{bm.get(), base});
+                                   o.RightDisparity();
+                                   const auto model =
+                                       FindConfidenceModel("bm", FeatureInputs::kDisparity);
+                                   const SimdLevel before = ActiveSimdLevel();
+                                   SetSimdLevel(level);
+                                   WithThreads(threads, [&] {
+                                     for (auto _ : st) {
+                                       const ConfidenceFeatures f(o, FeatureInputs::kDisparity);
+                                       benchmark::DoNotOptimize(model->Predict(f));
+                                     }
+                                   });
+                                   SetSimdLevel(before);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   benchmark::RegisterBenchmark(("ConfidenceWithRightRun" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {
                                  const StereoPair& pair = Pair(s);

@@ -6,6 +6,7 @@ stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
   src/camera.cc
   src/confidence_features.cc
   src/confidence_model.cc
+  src/confidence_pass_baseline.cc
   src/config.cc
   src/controller.cc
   src/controller_options.cc
@@ -28,11 +29,24 @@ stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
   src/registry.cc
   src/scene.cc
   src/sequence.cc
+  src/simd.cc
   src/stereo_pair.cc
   src/summary.cc
   src/summary_builder.cc
   src/text.cc
   src/text_io.cc)
+
+# Kernels built once per instruction set (src/confidence_pass.h): the AVX2 one on x86-64 only,
+# chosen at run time (stereoloop/simd.h). Each is its own translation unit, outside unity
+# batches: the AVX2 file compiles only its own code for AVX2 (target pragmas), and sharing a
+# translation unit would put other code in that region.
+stereoloop_listed_sources(STEREOLOOP_CORE_AVX2_SOURCES src/confidence_pass_avx2.cc)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  list(APPEND STEREOLOOP_CORE_SOURCES ${STEREOLOOP_CORE_AVX2_SOURCES})
+  set(STEREOLOOP_HAVE_AVX2_KERNELS ON)
+endif()
+set_source_files_properties(src/confidence_pass_baseline.cc src/confidence_pass_avx2.cc
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # Shared, so the application, the built-in plugins and dlopen'ed plugin modules share one set of
 # registries.
@@ -52,6 +66,9 @@ target_link_libraries(stereoloop_core
   PUBLIC OpenCV::core
   PRIVATE OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d Eigen3::Eigen TBB::tbb
           nlohmann_json::nlohmann_json yaml-cpp ${CMAKE_DL_LIBS})
+if(STEREOLOOP_HAVE_AVX2_KERNELS)
+  target_compile_definitions(stereoloop_core PRIVATE STEREOLOOP_HAVE_AVX2_KERNELS)
+endif()
 
 # The learned confidence models (models/*.yml): found in the source tree when it exists (a build
 # tree), else in the installation's share/stereoloop/models (ConfidenceModelFolder()).

@@ -129,6 +129,30 @@ Samples Collect(const ConfidenceTrainOptions& o, const std::vector<ConfidenceSce
   return s;
 }
 
+// a's samples, then b's with their scene indices shifted by `offset`.
+Samples Concatenate(const Samples& a, const Samples& b, int offset) {
+  Samples out = a;
+  out.bins.insert(out.bins.end(), b.bins.begin(), b.bins.end());
+  out.good.insert(out.good.end(), b.good.begin(), b.good.end());
+  for (int scene : b.scene) out.scene.push_back(scene + offset);
+  return out;
+}
+
+// The samples whose scene index passes `keep`, in order.
+template <class Keep>
+Samples Select(const Samples& s, Keep keep) {
+  Samples out;
+  const std::size_t features = s.good.empty() ? 0 : s.bins.size() / s.good.size();
+  for (std::size_t i = 0; i < s.good.size(); ++i) {
+    if (!keep(s.scene[i])) continue;
+    out.bins.insert(out.bins.end(), s.bins.begin() + static_cast<long>(i * features),
+                    s.bins.begin() + static_cast<long>((i + 1) * features));
+    out.good.push_back(s.good[i]);
+    out.scene.push_back(s.scene[i]);
+  }
+  return out;
+}
+
 cv::Mat SampleMatrix(const Samples& s, int features) {
   cv::Mat m(static_cast<int>(s.size()), features, CV_32F);
   for (long i = 0; i < s.size(); ++i) {
@@ -297,6 +321,17 @@ ConfidenceScore ScoreConfidence(const std::vector<float>& probability,
 ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ostream* log) {
   std::string error;
   if (!o.IsValid(&error)) throw InvalidArgument("confidence training: " + error);
+  // The output folders first, so that a bad path fails now, not after the training.
+  for (const fs::path& file : {o.out, o.report}) {
+    if (file.empty() || !file.has_parent_path()) continue;
+    std::error_code ec;
+    fs::create_directories(file.parent_path(), ec);
+    if (ec || !fs::is_directory(file.parent_path())) {
+      throw IoError("confidence training: cannot create the folder '" +
+                    file.parent_path().string() + "' for '" + file.filename().string() +
+                    "'" + (ec ? " (" + ec.message() + ")" : std::string()));
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   const int features = static_cast<int>(ConfidenceFeatureNames(o.inputs).size());
   const long maps = static_cast<long>(o.fit.size() + o.calibration.size() + o.test.size()) *
@@ -311,67 +346,111 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
          << test.size() << " test pixels\n";
   }
 
-  cv::Mat samples = SampleMatrix(fit, features);
-  cv::Mat labels(static_cast<int>(fit.size()), 1, CV_32S);
-  for (long i = 0; i < fit.size(); ++i) labels.at<int>(static_cast<int>(i)) = fit.good[static_cast<std::size_t>(i)];
-  cv::Mat var_type(features + 1, 1, CV_8U, cv::Scalar(cv::ml::VAR_ORDERED));
-  var_type.at<uchar>(features) = cv::ml::VAR_CATEGORICAL;
-  const auto data = cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels, cv::noArray(),
-                                              cv::noArray(), cv::noArray(), var_type);
-  auto boost = cv::ml::Boost::create();
-  boost->setBoostType(cv::ml::Boost::GENTLE);
-  boost->setWeakCount(o.weak_count);
-  boost->setMaxDepth(1);
-  boost->setWeightTrimRate(0.0);  // Every sample in every round: deterministic, no pruning.
-  boost->setUseSurrogates(false);
-  boost->setCVFolds(0);
-  boost->setMinSampleCount(2);
-  if (!boost->train(data)) throw Error("confidence training: OpenCV's Boost did not train");
-
-  std::vector<float> tables;
-  float bias = 0.0f;
-  CompileStumps(*boost, features, &tables, &bias);
-  ConfidenceTrainSummary summary;
-  // The tables without a calibration yet: their raw scores.
-  const ConfidenceModel uncalibrated(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});
-  // The compiled tables must give Boost's own raw output.
-  {
-    const std::vector<float> mine = Scores(uncalibrated, fit);
-    for (long i = 0; i < fit.size(); i += std::max<long>(1, fit.size() / 2000)) {
+  // The stumps of a set of samples, compiled to tables, checked against Boost's own output.
+  double compiled_max_difference = 0.0;
+  const auto fit_tables = [&](const Samples& set, std::vector<float>* tables, float* bias) {
+    const cv::Mat samples = SampleMatrix(set, features);
+    cv::Mat labels(static_cast<int>(set.size()), 1, CV_32S);
+    for (long i = 0; i < set.size(); ++i) labels.at<int>(static_cast<int>(i)) = set.good[static_cast<std::size_t>(i)];
+    cv::Mat var_type(features + 1, 1, CV_8U, cv::Scalar(cv::ml::VAR_ORDERED));
+    var_type.at<uchar>(features) = cv::ml::VAR_CATEGORICAL;
+    const auto data = cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels, cv::noArray(),
+                                                cv::noArray(), cv::noArray(), var_type);
+    auto boost = cv::ml::Boost::create();
+    boost->setBoostType(cv::ml::Boost::GENTLE);
+    boost->setWeakCount(o.weak_count);
+    boost->setMaxDepth(1);
+    boost->setWeightTrimRate(0.0);  // Every sample in every round: deterministic, no pruning.
+    boost->setUseSurrogates(false);
+    boost->setCVFolds(0);
+    boost->setMinSampleCount(2);
+    if (!boost->train(data)) throw Error("confidence training: OpenCV's Boost did not train");
+    CompileStumps(*boost, features, tables, bias);
+    const ConfidenceModel uncalibrated(o.family, o.inputs, *tables, *bias, {0.0f}, {0.5f}, {});
+    const std::vector<float> mine = Scores(uncalibrated, set);
+    for (long i = 0; i < set.size(); i += std::max<long>(1, set.size() / 2000)) {
       // RAW_OUTPUT alone gives Boost's 0/1 decision; with PREDICT_SUM, the sum itself.
       const float theirs =
           boost->predict(samples.row(static_cast<int>(i)), cv::noArray(),
                          cv::ml::StatModel::RAW_OUTPUT | cv::ml::DTrees::PREDICT_SUM);
-      summary.compiled_max_difference = std::max(
-          summary.compiled_max_difference, static_cast<double>(std::abs(theirs - mine[static_cast<std::size_t>(i)])));
+      compiled_max_difference = std::max(
+          compiled_max_difference, static_cast<double>(std::abs(theirs - mine[static_cast<std::size_t>(i)])));
     }
-    if (summary.compiled_max_difference > 1e-3) {
+    if (compiled_max_difference > 1e-3) {
       throw Error("confidence training: the compiled stump tables differ from Boost's output by " +
-                  std::to_string(summary.compiled_max_difference));
+                  std::to_string(compiled_max_difference));
     }
+  };
+  const auto uncalibrated_model = [&](const std::vector<float>& tables, float bias) {
+    return ConfidenceModel(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});
+  };
+
+  ConfidenceTrainSummary summary;
+  std::vector<float> tables;
+  float bias = 0.0f;
+  std::vector<std::pair<float, float>> pairs;  // (score, good) the calibration is fitted on.
+  if (o.calibration_method == ConfidenceTrainOptions::Calibration::kHeldOut) {
+    fit_tables(fit, &tables, &bias);
+    const std::vector<float> scores = Scores(uncalibrated_model(tables, bias), calibration);
+    for (long i = 0; i < calibration.size(); ++i) {
+      pairs.emplace_back(scores[static_cast<std::size_t>(i)],
+                         static_cast<float>(calibration.good[static_cast<std::size_t>(i)]));
+    }
+  } else {
+    // Leave one scene out over fit and calibration scenes; then the stumps on all of them.
+    const Samples pool = Concatenate(fit, calibration, static_cast<int>(o.fit.size()));
+    const int scenes = static_cast<int>(o.fit.size() + o.calibration.size());
+    for (int k = 0; k < scenes; ++k) {
+      const Samples in = Select(pool, [k](int scene) { return scene != k; });
+      const Samples out = Select(pool, [k](int scene) { return scene == k; });
+      std::vector<float> fold_tables;
+      float fold_bias = 0.0f;
+      fit_tables(in, &fold_tables, &fold_bias);
+      const std::vector<float> scores = Scores(uncalibrated_model(fold_tables, fold_bias), out);
+      for (long i = 0; i < out.size(); ++i) {
+        pairs.emplace_back(scores[static_cast<std::size_t>(i)],
+                           static_cast<float>(out.good[static_cast<std::size_t>(i)]));
+      }
+      if (log) *log << "  fold " << k + 1 << "/" << scenes << " done\n";
+    }
+    fit_tables(pool, &tables, &bias);
   }
-  const std::vector<float> calibration_scores = Scores(uncalibrated, calibration);
-  std::vector<std::pair<float, float>> pairs;
-  for (long i = 0; i < calibration.size(); ++i) {
-    pairs.emplace_back(calibration_scores[static_cast<std::size_t>(i)],
-                       static_cast<float>(calibration.good[static_cast<std::size_t>(i)]));
+  summary.compiled_max_difference = compiled_max_difference;
+  std::vector<float> oof_scores;
+  std::vector<unsigned char> oof_good;
+  for (const auto& [score, good] : pairs) {
+    oof_scores.push_back(score);
+    oof_good.push_back(good > 0.5f ? 1 : 0);
   }
   std::vector<float> steps, probabilities;
-  FitIsotonic(std::move(pairs), &steps, &probabilities);
+  FitIsotonic(pairs, &steps, &probabilities);
 
   ConfidenceModel::Provenance provenance;
   provenance.command = o.command;
   provenance.fit_scenes = Names(o.fit);
   provenance.calibration_scenes = Names(o.calibration);
+  if (o.calibration_method == ConfidenceTrainOptions::Calibration::kCrossFitted) {
+    // The final stumps saw every training scene; the calibration saw each out of fold.
+    for (const auto& name : Names(o.calibration)) provenance.fit_scenes.push_back(name);
+    provenance.calibration_scenes = provenance.fit_scenes;
+  }
   provenance.seed = o.seed;
   provenance.parameter_sets = o.parameter_sets;
-  provenance.samples = fit.size();
+  provenance.samples = o.calibration_method == ConfidenceTrainOptions::Calibration::kHeldOut
+                           ? fit.size()
+                           : fit.size() + calibration.size();
   provenance.version = STEREOLOOP_VERSION;
   summary.model = ConfidenceModel(o.family, o.inputs, tables, bias, steps, probabilities, provenance);
   summary.fit_samples = fit.size();
   summary.calibration_samples = calibration.size();
   summary.fit = ScoreConfidence(Probabilities(summary.model, fit), fit.good);
-  summary.calibration = ScoreConfidence(Probabilities(summary.model, calibration), calibration.good);
+  {
+    // The calibration split: the held-out scores the calibration was fitted on (out of fold
+    // when cross-fitted), through it.
+    std::vector<float> p = oof_scores;
+    for (float& v : p) v = summary.model.Calibrate(v);
+    summary.calibration = ScoreConfidence(p, oof_good);
+  }
   if (test.size() > 0) {
     const std::vector<float> p = Probabilities(summary.model, test);
     summary.test = ScoreConfidence(p, test.good);
@@ -410,6 +489,10 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
                         {"parameter_sets", o.parameter_sets},
                         {"pixels_per_map", o.pixels_per_map},
                         {"weak_count", o.weak_count},
+                        {"calibration_method",
+                         o.calibration_method == ConfidenceTrainOptions::Calibration::kHeldOut
+                             ? "held-out"
+                             : "cross-fitted"},
                         {"features", ConfidenceFeatureNames(o.inputs)},
                         {"fit_scenes", Names(o.fit)},
                         {"calibration_scenes", Names(o.calibration)},
@@ -452,6 +535,15 @@ ConfidenceTrainOptions ReadConfidenceSpec(const fs::path& path, const fs::path& 
     o.parameter_sets = j.value("parameter_sets", o.parameter_sets);
     o.pixels_per_map = j.value("pixels_per_map", o.pixels_per_map);
     o.weak_count = j.value("weak_count", o.weak_count);
+    const std::string calibration = j.value("calibration_method", std::string("held-out"));
+    if (calibration == "held-out") {
+      o.calibration_method = ConfidenceTrainOptions::Calibration::kHeldOut;
+    } else if (calibration == "cross-fitted") {
+      o.calibration_method = ConfidenceTrainOptions::Calibration::kCrossFitted;
+    } else {
+      throw InvalidArgument("calibration_method must be \"held-out\" or \"cross-fitted\", not '" +
+                            calibration + "'");
+    }
     o.seed = j.value("seed", o.seed);
     o.command = j.value("command", std::string());
     auto scenes = [&](const char* split) {

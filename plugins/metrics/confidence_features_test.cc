@@ -17,6 +17,7 @@
 #include "stereoloop/observation.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
+#include "stereoloop/simd.h"
 
 namespace stereoloop::metrics::feature_definitions {
 namespace {
@@ -233,6 +234,44 @@ TEST_P(ConfidenceFeaturesDefinition, AnyNumberOfThreadsGivesTheSameFeatures) {
   cv::setNumThreads(threads);
   // Invalid pixels' values are unspecified but deterministic: compare everything.
   EXPECT_EQ(cv::norm(one, four, cv::NORM_INF), 0.0);
+}
+
+TEST_P(ConfidenceFeaturesDefinition, EverySimdLevelGivesTheSameFeaturesBitForBit) {
+  if (SupportedSimdLevel() == SimdLevel::kBaseline) {
+    GTEST_SKIP() << "this CPU (or build) has only the baseline kernels: nothing to compare";
+  }
+  const Case c = GetParam();
+  const ParameterSet params = {{"numDisparities", 64}, {"blockSize", 9}};
+  const auto matcher = MatcherRegistry::Instance().Create(c.matcher);
+  // An odd width, so that the last vector of every row runs past the image on both levels.
+  const StereoPair& full = Synthetic();
+  StereoPair pair = full;
+  const cv::Rect crop(0, 0, full.left.cols - 13, full.left.rows - 7);
+  pair.left = full.left(crop).clone();
+  pair.right = full.right(crop).clone();
+  pair.ground_truth.reset();
+  const Observation o(pair, matcher->Compute(pair, params), std::nullopt,
+                      MatchSource{matcher.get(), params});
+  const ConfidenceFeatures features(o, c.inputs);
+  const auto collect = [&] {
+    cv::Mat m(features.valid().rows, features.valid().cols * features.count(), CV_32F);
+    features.ForEachRow([&](const FeatureRow& row) {
+      for (int j = 0; j < features.count(); ++j) {
+        const float* v = row.values[static_cast<std::size_t>(j)];
+        std::copy(v, v + row.width, m.ptr<float>(row.y) + j * row.width);
+      }
+    });
+    return m;
+  };
+  const SimdLevel before = ActiveSimdLevel();
+  ASSERT_EQ(SetSimdLevel(SimdLevel::kBaseline), SimdLevel::kBaseline);
+  const cv::Mat baseline = collect();
+  const SimdLevel best = SetSimdLevel(SupportedSimdLevel());
+  const cv::Mat wide = collect();
+  SetSimdLevel(before);
+  ASSERT_NE(best, SimdLevel::kBaseline);
+  EXPECT_EQ(cv::norm(baseline, wide, cv::NORM_INF), 0.0)
+      << SimdLevelName(best) << " differs from the baseline kernels";
 }
 
 INSTANTIATE_TEST_SUITE_P(Matchers, ConfidenceFeaturesDefinition,

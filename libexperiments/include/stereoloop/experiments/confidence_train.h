@@ -33,6 +33,14 @@ struct ConfidenceTrainOptions {
   int parameter_sets = 24;     // Maps per scene: the matcher's defaults plus random box points.
   int pixels_per_map = 1500;   // Labelled pixels sampled per map (GT pixels with an estimate).
   int weak_count = 200;        // Boosted stumps.
+  // How the calibration is fitted.
+  //  kHeldOut: the stumps on the fit scenes; the calibration on the calibration scenes' scores.
+  //  kCrossFitted: the stumps on fit and calibration scenes together; the calibration on
+  //  out-of-fold scores, each scene scored by stumps fitted without it (leave one scene out),
+  //  so that every score the calibration sees is of a scene held back from its fit, and the
+  //  calibration sees every kind of scene of the training split, not two.
+  enum class Calibration { kHeldOut, kCrossFitted };
+  Calibration calibration_method = Calibration::kHeldOut;
   long seed = 1;
   std::string command;         // The command line, recorded in the model file.
   std::filesystem::path out;   // The model file.
@@ -56,6 +64,7 @@ struct ConfidenceScore {
 struct ConfidenceTrainSummary {
   ConfidenceModel model;
   long fit_samples = 0, calibration_samples = 0;
+  // The calibration split's score is of out-of-fold probabilities when cross-fitted.
   double compiled_max_difference = 0.0;  // |table score - Boost's raw output| over the fit set.
   ConfidenceScore fit, calibration, test;
   std::vector<std::pair<std::string, ConfidenceScore>> test_scenes;
