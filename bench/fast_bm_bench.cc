@@ -181,6 +181,24 @@ void Register(const BenchScene& s, int threads) {
                                })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
+  // fast-bm's map with its cost features: the right view comes from the same cost volume, so
+  // the confidence needs no second run (against ConfidenceWithRightRun).
+  benchmark::RegisterBenchmark(("ConfidenceFastBmCosts" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 matchers::FastBm m;
+                                 m.SetCostRightView(true);
+                                 const Disparity left = m.Compute(pair, base);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const Observation o(pair, left, std::nullopt,
+                                                         MatchSource{&m, base});
+                                     benchmark::DoNotOptimize(o.Confidence());
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   benchmark::RegisterBenchmark(("FastBmFull" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {
                                  const StereoPair& pair = Pair(s);

@@ -2,7 +2,7 @@
 ---
 format: stereoloop-confidence-model
 format_version: 1
-feature_version: 3
+feature_version: 4
 family: sgbm
 inputs: disparity
 features:

@@ -247,6 +247,7 @@ py::dict Confidence(const py::array& left, const py::array& right, const std::st
   ConfidenceMap confidence;
   {
     py::gil_scoped_release release;
+    matcher->SetCostRightView(true);  // The cost model, as `match` uses it.
     observation.emplace(pair, matcher->Compute(pair, values), std::nullopt,
                         MatchSource{matcher.get(), values});
     confidence = observation->Confidence();

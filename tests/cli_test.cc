@@ -382,6 +382,22 @@ TEST(CliSweepTest, PointsBreakingARuleAreRowsNotCrashes) {
   EXPECT_EQ(ReadJson(out / "sweep.json")["failed_points"], 1);
 }
 
+TEST(CliMatchTest, SimdLevelComesFromTheEnvironmentAndABadOneIsAnError) {
+  const fs::path out = MakeTempDir("cli-simd");
+  const std::string args = std::string("match ") + kScene + " " + kBm + " --out ";
+  CommandResult r = RunCliWithEnv("STEREOLOOP_SIMD=baseline", args + Quote(out / "baseline"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = RunCliWithEnv("STEREOLOOP_SIMD=avx512", args + Quote(out / "bad"));
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("STEREOLOOP_SIMD='avx512'"));
+  EXPECT_THAT(r.output, HasSubstr("baseline or avx2"));
+  // The same metrics whatever the level (the kernels agree bit for bit).
+  r = RunCli(args + Quote(out / "best"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ReadJson(out / "baseline" / "metrics.json")["metrics"],
+            ReadJson(out / "best" / "metrics.json")["metrics"]);
+}
+
 TEST(CliSweepTest, PlotIsOptionalAndItsAbsenceOnlyWarns) {
   const fs::path out = MakeTempDir("cli-sweep-plot");
   const std::string args = std::string("sweep ") + kScene + " " + kBm +

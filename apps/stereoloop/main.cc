@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "stereoloop/error.h"
 #include "stereoloop/experiments/stop_request.h"
+#include "stereoloop/simd.h"
 #include "stereoloop/plugin_module.h"
 #include "stereoloop/registry.h"
 
@@ -31,6 +32,8 @@ void PrintUsage(std::ostream& out) {
   }
   out << "\nenvironment: STEREOLOOP_PLUGIN_PATH  ':'-separated folders of plugin modules (*.so)\n"
          "             STEREOLOOP_PYTHON       interpreter for plots (default /usr/bin/python3)\n"
+         "             STEREOLOOP_SIMD         baseline or avx2: caps the SIMD kernels (default: the\n"
+         "                                     best this CPU has; every level gives the same results)\n"
          "exit codes:  0 ok, 1 runtime error, 2 usage error, 130/143 stopped by SIGINT/SIGTERM\n"
          "             (sweep, tune, track and compare: rerun the same command to resume)\n";
 }
@@ -48,6 +51,7 @@ int Dispatch(int argc, char** argv) {
   // Plugins register before any command runs, so every command sees the same registries.
   stereoloop::CheckRegistrations();
   stereoloop::LoadPluginModulesFromEnvironment();
+  stereoloop::ActiveSimdLevel();  // A bad STEREOLOOP_SIMD is an error before any work.
   for (const auto& c : kCommands) {
     if (command != c.name) continue;
     if (c.stops_cleanly) stereoloop::experiments::InstallStopHandlers();

@@ -1,9 +1,11 @@
 """The scenes of the confidence study and their split, fixed before any result was seen.
 
 The split follows the objective study's (experiments/objectives/run.py): its 8 train scenes are
-divided into FIT (the stumps are fitted on them) and CALIBRATION (held back from the fit; the
-isotonic calibration is fitted on them); its 9 test scenes are TEST, used only to judge. KITTI is
-in TEST only, so every reported KITTI figure is a model trained on Middlebury alone.
+FIT + CALIBRATION, its 9 test scenes TEST, used only to judge. The shipped models are trained with
+"calibration_method": "cross-fitted" (experiments/confidence/train): the stumps on all 8 training
+scenes, the isotonic calibration on leave-one-scene-out scores of all 8. With "held-out", the
+stumps are fitted on FIT and the calibration on CALIBRATION. KITTI is in TEST only, so every
+reported KITTI figure is a model trained on Middlebury alone.
 """
 import os
 

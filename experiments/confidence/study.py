@@ -230,7 +230,7 @@ def report(family, res, lines):
                  " | ".join(f"{b}: predicted-err-2 / gt-err-2" for b in fam["baselines"]) + " |")
     lines.append("|---|---|---|" + "---|" * len(fam["baselines"]))
     for s, r in res.items():
-        split = "test" if s in TEST else ("fit" if s in FIT else "calibration")
+        split = "test" if s in TEST else "training"
         cells = [f"{fmt(v['predicted-err-2'])} / {fmt(v['gt-err-2'])}"
                  for v in r["baselines"].values()]
         lines.append(f"| {s} | {split} | {fmt(r['spearman'])} | " + " | ".join(cells) + " |")
@@ -272,8 +272,9 @@ def main():
     args = ap.parse_args()
     scenes = ["teddy", "cones", "Rocks1"] if args.quick else list(SCENES)
     lines = ["## Study 6: the learned confidence and the expected-error objective\n",
-             f"Split (experiments/confidence/scenes.py, fixed before any result): fit "
-             f"{', '.join(FIT)}; calibration {', '.join(CALIBRATION)}; test {', '.join(TEST)}."]
+             f"Split (experiments/confidence/scenes.py, fixed before any result): training "
+             f"{', '.join(FIT + CALIBRATION)} (the stumps on all of them, the calibration cross-"
+             f"fitted, leave one scene out); test {', '.join(TEST)}."]
     study = {}
     for family in args.family or sorted(FAMILIES):
         fam_scenes = [s for s in scenes if s in FAMILIES[family].get("scenes", scenes)] or scenes

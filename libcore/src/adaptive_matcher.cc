@@ -92,6 +92,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
     }
     metrics_.push_back(std::move(metric));
   }
+  EnableCostRightViewFor(*matcher_, metric_names_);
   Start();
 }
 

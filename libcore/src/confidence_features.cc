@@ -82,11 +82,11 @@ ConfidenceFeatures::ConfidenceFeatures(const Observation& observation, FeatureIn
   const Disparity& disparity = observation.disparity();
   if (inputs == FeatureInputs::kDisparityAndCosts &&
       (disparity.best_cost.empty() || disparity.uniqueness_margin.empty() ||
-       disparity.cost_curvature.empty())) {
+       disparity.cost_curvature.empty() || disparity.cost_right_disparity.empty())) {
     throw InvalidArgument(
         "the cost features need a matcher that exposes its matching costs (fast-bm); this "
-        "disparity has no best_cost / uniqueness_margin / cost_curvature: use the "
-        "disparity-only features");
+        "disparity has no best_cost / uniqueness_margin / cost_curvature / "
+        "cost_right_disparity: use the disparity-only features");
   }
   valid_ = observation.ValidMask();
   disparity_ = disparity.value;
@@ -94,9 +94,15 @@ ConfidenceFeatures::ConfidenceFeatures(const Observation& observation, FeatureIn
   num_disparities_ = std::max(1.0f, ParameterOr(observation, "numDisparities", 64.0f));
   const float block = ParameterOr(observation, "blockSize", 1.0f);
   block_area_ = std::max(1.0f, block * block);
-  const Disparity& right = observation.RightDisparity();
-  right_value_ = right.value;
-  right_valid_ = right.valid;
+  if (inputs == FeatureInputs::kDisparityAndCosts) {
+    // The right view from the same cost volume: no second matcher run.
+    right_value_ = disparity.cost_right_disparity;
+    cv::compare(right_value_, right_value_, right_valid_, cv::CMP_EQ);  // 255 where not NaN.
+  } else {
+    const Disparity& right = observation.RightDisparity();
+    right_value_ = right.value;
+    right_valid_ = right.valid;
+  }
   left_ = observation.pair().left;
   right_ = observation.pair().right;
   CV_Assert(left_.type() == CV_8UC1 && right_.type() == CV_8UC1 &&

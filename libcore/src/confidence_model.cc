@@ -343,7 +343,8 @@ namespace {
 // exists for the family, else the disparity-only model.
 FeatureInputs InputsFor(const Observation& observation, const std::string& family) {
   const Disparity& d = observation.disparity();
-  if (d.best_cost.empty() || d.uniqueness_margin.empty() || d.cost_curvature.empty()) {
+  if (d.best_cost.empty() || d.uniqueness_margin.empty() || d.cost_curvature.empty() ||
+      d.cost_right_disparity.empty()) {
     return FeatureInputs::kDisparity;
   }
   std::error_code ec;

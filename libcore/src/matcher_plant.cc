@@ -52,6 +52,8 @@ MatcherPlant::MatcherPlant(const StereoPair& pair, std::unique_ptr<Matcher> matc
                             "' has none; choose a GT-free metric");
     }
   }
+  // The confidence's cost features read the right view from the matcher's own costs.
+  EnableCostRightViewFor(*prototype_, metric_names_);
   workers_ = std::make_unique<Workers>(*prototype_);
 }
 

@@ -8,6 +8,13 @@
 
 namespace stereoloop {
 
+bool EnableCostRightViewFor(Matcher& matcher, const std::vector<std::string>& metric_names) {
+  const bool wanted = std::any_of(metric_names.begin(), metric_names.end(), [](const auto& n) {
+    return MetricRegistry::Instance().Create(n)->Info().uses_cost_right_view;
+  });
+  return wanted && matcher.SetCostRightView(true);
+}
+
 std::vector<SelectedMetric> SelectMetrics(const std::vector<std::string>& names,
                                           const StereoPair& pair, const cv::Rect& roi,
                                           const std::optional<Horopter>& horopter,

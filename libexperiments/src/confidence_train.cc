@@ -73,6 +73,10 @@ void CollectScene(const ConfidenceTrainOptions& o, const ConfidenceScene& scene,
                           ") has no ground truth");
   }
   const std::unique_ptr<Matcher> matcher = MatcherRegistry::Instance().Create(o.matcher);
+  if (o.inputs == FeatureInputs::kDisparityAndCosts && !matcher->SetCostRightView(true)) {
+    throw InvalidArgument("confidence training: the cost features need a matcher that keeps its "
+                          "costs (fast-bm); '" + o.matcher + "' does not");
+  }
   std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) * 1000003u +
                       static_cast<std::uint64_t>(scene_index) * 7919u + 17u);
   const auto sets = DrawParameterSets(o, *matcher, scene, pair.size(), &rng);

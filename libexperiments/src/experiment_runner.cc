@@ -57,6 +57,7 @@ EvaluationRecord EvaluateAll(const Scene& scene, Matcher& matcher, const Paramet
     out.invalid = why;
     return out;
   }
+  matcher.SetCostRightView(true);  // Every metric, the confidence's included.
   const auto start = std::chrono::steady_clock::now();
   Disparity disparity = matcher.Compute(scene.pair, params);
   disparity.roi = scene.roi;

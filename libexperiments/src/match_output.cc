@@ -33,6 +33,9 @@ MatchOutput RunAndWriteMatch(const Scene& scene, Matcher& matcher, const std::st
   const ParameterSpec& spec = matcher.Spec();
   MatchOutput output;
 
+  std::vector<std::string> names;
+  for (const auto& m : metrics) names.push_back(m.name);
+  EnableCostRightViewFor(matcher, names);
   const auto start = std::chrono::steady_clock::now();
   Disparity disparity = matcher.Compute(pair, parameters);
   output.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -64,11 +64,11 @@ Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
       &computed);
   if (computed) ++stats_.prefilter_runs;
 
-  key.insert(key.end(), {p.min_disparity, p.num_disparities, p.block_size});
+  key.insert(key.end(), {p.min_disparity, p.num_disparities, p.block_size, cost_right_view_ ? 1 : 0});
   const auto search = cache_->searches.Get(
       key,
       [&](const fast_bm::SearchResult* spare) {
-        return fast_bm::Search(prefiltered->left, prefiltered->right, p, spare);
+        return fast_bm::Search(prefiltered->left, prefiltered->right, p, spare, cost_right_view_);
       },
       &computed);
   if (computed) ++stats_.search_runs;
@@ -79,7 +79,11 @@ Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
   return out;
 }
 
-std::unique_ptr<Matcher> FastBm::Clone() const { return std::make_unique<FastBm>(cache_); }
+std::unique_ptr<Matcher> FastBm::Clone() const {
+  auto clone = std::make_unique<FastBm>(cache_);
+  clone->cost_right_view_ = cost_right_view_;
+  return clone;
+}
 
 bool FastBm::WriteOpenCvYaml(const ParameterSet& params, const std::filesystem::path& path) const {
   Spec().CheckValid(Spec().Complete(params), cv::Size());

@@ -39,6 +39,13 @@ class FastBm final : public Matcher {
   bool ProvidesUniquenessMargin() const override { return true; }
   // cv::StereoBM's maps, bit for bit: BM's models, and the cost model for best_cost/margin.
   std::string ConfidenceFamily() const override { return "bm"; }
+  // The right view's winner from the search's own costs (fast_bm::SearchResult::right_value):
+  // off by default, as it adds about 40 % to a search.
+  bool SetCostRightView(bool on) override {
+    cost_right_view_ = on;
+    return true;
+  }
+  bool cost_right_view() const { return cost_right_view_; }
   // The same files and parameters as opencv-bm: the maps are identical.
   bool WriteOpenCvYaml(const ParameterSet& params,
                        const std::filesystem::path& path) const override;
@@ -50,6 +57,7 @@ class FastBm final : public Matcher {
  private:
   std::shared_ptr<fast_bm::StageCache> cache_;
   Stats stats_;
+  bool cost_right_view_ = false;
 };
 
 }  // namespace stereoloop::matchers

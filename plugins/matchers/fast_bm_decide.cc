@@ -45,6 +45,7 @@ Disparity DecideDirect(const SearchResult& search, const BmParams& p, const BmGe
   out.uniqueness_margin = search.margin;
   out.best_cost = search.best;
   out.cost_curvature = search.curvature;
+  out.cost_right_disparity = search.right_value;
   out.valid.create(size, CV_8UC1);  // Every pixel is written once below (no zero-fill first).
   out.roi = cv::Rect(0, 0, size.width, size.height);
   // Valid ROI columns that the search reached (with minDisparity < 0 it stops at
@@ -135,6 +136,7 @@ Disparity Decide(const SearchResult& search, const BmParams& p) {
   out.uniqueness_margin = search.margin;  // Shared read-only, as in DecideDirect.
   out.best_cost = search.best;
   out.cost_curvature = search.curvature;
+  out.cost_right_disparity = search.right_value;
   return out;
 }
 

@@ -76,7 +76,7 @@ inline void BestAndSecond16(uint16_t* sad, const uint16_t* add, const uint16_t* 
 // checked with -fopt-info-vec). Unsigned 8-bit max/min/sub gives |a - b| without widening.
 template <typename T>
 void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, const BmGeometry& g,
-                int y_begin, int y_end, SearchResult* out) {
+                int y_begin, int y_end, bool right_view, SearchResult* out) {
   const int nd = p.num_disparities, half = g.half, w = g.width;
   const int xc0 = g.search_x0 - half;
   const int ncols = (g.search_x1 + half) - xc0;
@@ -90,6 +90,10 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
   std::vector<T> columns(static_cast<std::size_t>(ncols) * nd, T(0));
   std::vector<T> sad_buffer(static_cast<std::size_t>(nd));
   T* const sad = sad_buffer.data();
+  // The right view's winner per right column of the row: the least SAD any searched left pixel
+  // gives it (ties: the larger disparity, as BM's left winner) and that disparity.
+  std::vector<T> right_best_buffer(right_view ? static_cast<std::size_t>(w) : 0);
+  std::vector<short> right_disparity_buffer(right_view ? static_cast<std::size_t>(w) : 0);
 
   auto add_row = [&](int r) {
     const uchar* lrow = left.ptr<uchar>(r);
@@ -143,6 +147,9 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
     int* out_curvature = out->curvature.ptr<int>(y);
     float* out_value = out->value.ptr<float>(y);
 
+    T* const right_best = right_best_buffer.data();
+    short* const right_disparity = right_disparity_buffer.data();
+    if (right_view) std::fill(right_best, right_best + w, std::numeric_limits<T>::max());
     std::fill(sad, sad + nd, T(0));
     for (int i = 0; i <= 2 * half; ++i) {
       const T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
@@ -187,6 +194,50 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       out_best[x] = best;
       out_curvature[x] = pn + nn - 2 * best;
       StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
+      if (right_view) {
+        // sad[k] is the cost of right column x - maxD + k at disparity maxD - k: one contiguous
+        // slice of the right row, updated by a vector min. Left of x = maxD + half
+        // OpenCV clamps the window's right columns to the image, and those costs are not the
+        // right pixels' own: they take no part.
+        const int base = x - g.max_disparity;
+        const int k0 = x < g.max_disparity + half ? nd : std::max(0, -base);
+        const int k1 = std::min(nd, w - base);
+        T* __restrict rb = right_best + base;
+        short* __restrict rd = right_disparity + base;
+        const T* __restrict sk = sad;
+        const short top = static_cast<short>(g.max_disparity);
+        int j = k0;
+        if constexpr (std::is_same_v<T, uint16_t>) {
+          const cv::v_int16x8 step = cv::v_setall_s16(8);
+          cv::v_int16x8 disparity = cv::v_setall_s16(static_cast<short>(top - j)) -
+                                    cv::v_int16x8(0, 1, 2, 3, 4, 5, 6, 7);
+          for (; j + 8 <= k1; j += 8) {
+            const cv::v_uint16x8 cost = cv::v_load(sk + j), held = cv::v_load(rb + j);
+            const cv::v_int16x8 take = cv::v_reinterpret_as_s16(cost <= held);
+            cv::v_store(rb + j, cv::v_min(cost, held));
+            cv::v_store(rd + j, cv::v_select(take, disparity, cv::v_load(rd + j)));
+            disparity = disparity - step;
+          }
+        }
+        for (; j < k1; ++j) {
+          const bool take = sk[j] <= rb[j];
+          rb[j] = take ? sk[j] : rb[j];
+          rd[j] = take ? static_cast<short>(top - j) : rd[j];
+        }
+      }
+    }
+    if (right_view) {
+      // A right pixel has a winner only where every disparity of the range was searched on true
+      // costs, with no window column clamped to the image: x_r + minD >= maxD + half and
+      // x_r + maxD + half < search_x1.
+      float* out_right = out->right_value.ptr<float>(y);
+      const int xr0 = std::max(0, g.max_disparity + half - p.min_disparity);
+      const int xr1 = std::min(w, g.search_x1 - half - g.max_disparity);
+      for (int xr = 0; xr < w; ++xr) {
+        out_right[xr] = xr >= xr0 && xr < xr1 && right_best[xr] != std::numeric_limits<T>::max()
+                            ? static_cast<float>(right_disparity[xr])
+                            : std::numeric_limits<float>::quiet_NaN();
+      }
     }
   }
 }
@@ -215,11 +266,11 @@ std::size_t SearchResult::Bytes() const {
   return disparity16.total() * disparity16.elemSize() + value.total() * value.elemSize() +
          best.total() * best.elemSize() + texture.total() * texture.elemSize() +
          rejecting_ratio.total() * rejecting_ratio.elemSize() + margin.total() * margin.elemSize() +
-         curvature.total() * curvature.elemSize();
+         curvature.total() * curvature.elemSize() + right_value.total() * right_value.elemSize();
 }
 
 SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p,
-                    const SearchResult* reuse) {
+                    const SearchResult* reuse, bool right_view) {
   CV_Assert(left.type() == CV_8UC1 && right.type() == CV_8UC1 && left.size() == right.size());
   const BmGeometry g(left.size(), p);
   SearchResult out;
@@ -227,6 +278,12 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
   out.disparity16.create(left.size(), CV_16SC1);
   out.best.create(left.size(), CV_32SC1);
   out.curvature.create(left.size(), CV_32SC1);
+  if (right_view) {
+    out.right_value.create(left.size(), CV_32FC1);
+    out.right_value.setTo(std::numeric_limits<float>::quiet_NaN());  // Rows outside the search.
+  } else {
+    out.right_value.release();
+  }
   out.rejecting_ratio.create(left.size(), CV_8UC1);
   out.margin.create(left.size(), CV_32FC1);
   out.value.create(left.size(), CV_32FC1);
@@ -260,9 +317,9 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
       const int y1 = g.rows_y0 + static_cast<int>(static_cast<long>(rows) * (b + 1) / bands);
       if (y0 >= y1) continue;
       if (shorts) {
-        SearchBand<uint16_t>(left, right, p, g, y0, y1, &out);
+        SearchBand<uint16_t>(left, right, p, g, y0, y1, right_view, &out);
       } else {
-        SearchBand<int32_t>(left, right, p, g, y0, y1, &out);
+        SearchBand<int32_t>(left, right, p, g, y0, y1, right_view, &out);
       }
     }
   });

@@ -33,6 +33,12 @@ struct SearchResult {
   // CV_32SC1: SAD(d - 1) + SAD(d + 1) - 2 SAD(d) at the best d (the sub-pixel fit's neighbours,
   // mirrored at the ends of the range), shared as Disparity::cost_curvature.
   cv::Mat curvature;
+  // CV_32FC1: the right view's winner-take-all disparity from the same costs [px, integer]: per
+  // right pixel (x_r, y), the disparity of the least SAD over the left pixels that match it
+  // (ties: the larger disparity), where the search covered all of them on unclamped costs
+  // (maxD + half - minD <= x_r < search_x1 - half - maxD), NaN elsewhere. Shared as
+  // Disparity::cost_right_disparity. Empty unless Search was asked for it.
+  cv::Mat right_value;
 
   std::size_t Bytes() const;
 };
@@ -41,7 +47,8 @@ struct SearchResult {
 // `p` (min/numDisparities, blockSize; preFilterCap for the texture sum). Parallel over row
 // bands with TBB; the result does not depend on the number of threads.
 // `reuse` (may be null): an old result whose buffers are reused where sizes match.
+// `right_view`: also find the right view's winners (right_value); otherwise right_value is empty.
 SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p,
-                    const SearchResult* reuse = nullptr);
+                    const SearchResult* reuse = nullptr, bool right_view = false);
 
 }  // namespace stereoloop::matchers::fast_bm

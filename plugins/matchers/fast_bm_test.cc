@@ -3,6 +3,8 @@
 #include "matchers/fast_bm.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -211,6 +213,41 @@ TEST(FastBmTest, RejectsWhatOpenCvBmRejects) {
   StereoPair colour = Pair();
   cv::cvtColor(colour.left, colour.left, cv::COLOR_GRAY2BGR);
   EXPECT_ANY_THROW(m.Compute(colour, {}));
+}
+
+TEST(FastBm, RightViewFromTheCostsIsTheMirroredSearchsWinner) {
+  // With the mirror-symmetric pre-filter (normalised response) and no decision tests, the right
+  // view's winner taken from the left search's costs is the winner of a search on the mirrored,
+  // swapped pair (whose sub-pixel step moves it by at most 9/16 px: BM rounds up by 15/256).
+  const ParameterSet p = {{"numDisparities", 32}, {"blockSize", 9}, {"preFilterType", 0},
+                          {"uniquenessRatio", 0}, {"textureThreshold", 0},
+                          {"speckleWindowSize", 0}};
+  FastBm m;
+  EXPECT_TRUE(m.Compute(Pair(), p).cost_right_disparity.empty()) << "off by default";
+  ASSERT_TRUE(m.SetCostRightView(true));
+  const Disparity d = m.Compute(Pair(), p);
+  ASSERT_EQ(d.cost_right_disparity.type(), CV_32FC1);
+  ASSERT_EQ(d.cost_right_disparity.size(), Pair().size());
+  StereoPair mirrored;
+  cv::flip(Pair().right, mirrored.left, 1);
+  cv::flip(Pair().left, mirrored.right, 1);
+  FastBm other;
+  const Disparity r = other.Compute(mirrored, p);
+  cv::Mat value, valid;
+  cv::flip(r.value, value, 1);
+  cv::flip(r.valid, valid, 1);
+  long compared = 0, agree = 0;
+  for (int y = 0; y < value.rows; ++y) {
+    for (int x = 0; x < value.cols; ++x) {
+      const float mine = d.cost_right_disparity.at<float>(y, x);
+      if (!valid.at<uchar>(y, x) || !std::isfinite(mine)) continue;
+      ++compared;
+      EXPECT_EQ(mine, std::round(mine)) << "an integer disparity at (" << x << ", " << y << ")";
+      if (std::abs(value.at<float>(y, x) - mine) <= 0.5625f) ++agree;
+    }
+  }
+  EXPECT_GT(compared, static_cast<long>(value.total() / 3));
+  EXPECT_EQ(agree, compared);
 }
 
 }  // namespace

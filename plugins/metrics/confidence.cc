@@ -40,7 +40,7 @@ class ConfidenceMetric : public Metric {
 // mean over V of P [fraction, maximise]: the expected share of returned pixels within 2 px.
 class MeanConfidence : public ConfidenceMetric {
  public:
-  MetricInfo Info() const override { return {"fraction", Direction::kMaximize, false}; }
+  MetricInfo Info() const override { return {"fraction", Direction::kMaximize, false, true}; }
   MetricValue Evaluate(const Observation& observation) const override {
     const ConfidenceSums s = Sum(observation);
     if (s.valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
@@ -52,7 +52,7 @@ class MeanConfidence : public ConfidenceMetric {
 // off by more than 2 px, the GT-free estimate of gt-bad-2.
 class PredictedBad2 : public ConfidenceMetric {
  public:
-  MetricInfo Info() const override { return {"%", Direction::kMinimize, false}; }
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
   MetricValue Evaluate(const Observation& observation) const override {
     const ConfidenceSums s = Sum(observation);
     if (s.roi == 0) return MetricValue::Undefined("empty evaluation ROI");
@@ -64,7 +64,7 @@ class PredictedBad2 : public ConfidenceMetric {
 // 2 px, the GT-free estimate of gt-err-2.
 class PredictedErr2 : public ConfidenceMetric {
  public:
-  MetricInfo Info() const override { return {"%", Direction::kMinimize, false}; }
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
   MetricValue Evaluate(const Observation& observation) const override {
     const ConfidenceSums s = Sum(observation);
     if (s.valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");

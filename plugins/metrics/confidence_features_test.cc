@@ -43,12 +43,19 @@ class Reference {
     const cv::Mat& r = o_.pair().right;
     const double d = d_.at<float>(y, x);
     std::vector<double> f;
-    // lr-diff
-    const Disparity& right = o_.RightDisparity();
+    // lr-diff: against the right view's run, or with costs the right view from the same costs.
     const int xr = x - static_cast<int>(std::floor(d + 0.5));
     double lr = 8.0;
-    if (xr >= 0 && xr < w && right.valid.at<uchar>(y, xr)) {
-      lr = std::min(8.0, std::abs(d - right.value.at<float>(y, xr)));
+    if (costs_) {
+      const cv::Mat& right = o_.disparity().cost_right_disparity;
+      if (xr >= 0 && xr < w && std::isfinite(right.at<float>(y, xr))) {
+        lr = std::min(8.0, std::abs(d - right.at<float>(y, xr)));
+      }
+    } else {
+      const Disparity& right = o_.RightDisparity();
+      if (xr >= 0 && xr < w && right.valid.at<uchar>(y, xr)) {
+        lr = std::min(8.0, std::abs(d - right.value.at<float>(y, xr)));
+      }
     }
     f.push_back(lr);
     // mean-deviation-5, median-deviation-3
@@ -156,6 +163,7 @@ TEST_P(ConfidenceFeaturesDefinition, StreamingPassEqualsTheDefinitions) {
   const Case c = GetParam();
   const ParameterSet params = {{"numDisparities", 64}, {"blockSize", 11}};
   const auto matcher = MatcherRegistry::Instance().Create(c.matcher);
+  matcher->SetCostRightView(true);
   const Observation o(Synthetic(), matcher->Compute(Synthetic(), params), std::nullopt,
                       MatchSource{matcher.get(), params});
   const ConfidenceFeatures features(o, c.inputs);
@@ -213,6 +221,7 @@ TEST_P(ConfidenceFeaturesDefinition, AnyNumberOfThreadsGivesTheSameFeatures) {
   const Case c = GetParam();
   const ParameterSet params = {{"numDisparities", 64}};
   const auto matcher = MatcherRegistry::Instance().Create(c.matcher);
+  matcher->SetCostRightView(true);
   const Observation o(Synthetic(), matcher->Compute(Synthetic(), params), std::nullopt,
                       MatchSource{matcher.get(), params});
   const ConfidenceFeatures features(o, c.inputs);
@@ -243,6 +252,7 @@ TEST_P(ConfidenceFeaturesDefinition, EverySimdLevelGivesTheSameFeaturesBitForBit
   const Case c = GetParam();
   const ParameterSet params = {{"numDisparities", 64}, {"blockSize", 9}};
   const auto matcher = MatcherRegistry::Instance().Create(c.matcher);
+  matcher->SetCostRightView(true);
   // An odd width, so that the last vector of every row runs past the image on both levels.
   const StereoPair& full = Synthetic();
   StereoPair pair = full;

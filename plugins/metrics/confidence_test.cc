@@ -32,6 +32,7 @@ struct MatchedRun {
 MatchedRun Match(const std::string& matcher_name, ParameterSet params = {}) {
   MatchedRun r;
   r.matcher = MatcherRegistry::Instance().Create(matcher_name);
+  r.matcher->SetCostRightView(true);  // fast-bm's cost model, as the loops use it.
   r.params = std::move(params);
   r.observation = std::make_unique<Observation>(
       Synthetic(), r.matcher->Compute(Synthetic(), r.params), std::nullopt,

@@ -15,7 +15,7 @@ class Observation;
 
 // The version of the feature definitions below. A model records the version it was trained on,
 // and a model of another version is refused: retrain it (experiments/confidence/train).
-inline constexpr int kConfidenceFeatureVersion = 3;
+inline constexpr int kConfidenceFeatureVersion = 4;
 
 // Which inputs a feature needs: every matcher's disparity maps and images, or the matching costs
 // that only matchers which keep them expose (fast-bm: Disparity::best_cost, uniqueness_margin

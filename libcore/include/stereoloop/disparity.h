@@ -29,6 +29,11 @@ struct Disparity {
   // SAD(d - 1) + SAD(d + 1) - 2 SAD(d) over the block (>= 0; the ends of the range mirrored as in
   // the sub-pixel fit); meaningful only where valid. A flat minimum is an ambiguous match.
   cv::Mat cost_curvature;
+  // Optional, from the same matchers: CV_32FC1, the right view's winner-take-all disparity taken
+  // from the same costs (the least SAD over the left pixels matching each right pixel; integer
+  // px, NaN where no searched pixel reaches it), with no uniqueness, texture or speckle test.
+  // The cost features' left-right difference reads it instead of a second matcher run.
+  cv::Mat cost_right_disparity;
 
   cv::Size size() const { return value.size(); }
   int ValidCount() const;  // Valid pixels inside roi.

@@ -65,6 +65,21 @@ class Matcher {
   // opencv-bm and fast-bm, whose maps are the same, "sgbm"); empty when none was trained
   // (then the confidence metrics do not apply). See stereoloop/confidence_model.h.
   virtual std::string ConfidenceFamily() const { return {}; }
+
+  // Asks a matcher that keeps its costs to also take the right view's winner from them
+  // (Disparity::cost_right_disparity) in later Computes, or to stop. It costs time in the search
+  // (fast-bm: about 40 %, docs/performance.md), and saves the confidence's mirrored second run,
+  // so callers turn it on when their metrics read it (MetricInfo::uses_cost_right_view;
+  // EnableCostRightViewFor). Returns whether the matcher can; the default cannot.
+  virtual bool SetCostRightView(bool on) {
+    (void)on;
+    return false;
+  }
 };
+
+// Turns the cost right view on in `matcher` when one of the registered metrics `metric_names`
+// reads it (MetricInfo::uses_cost_right_view). Returns whether it is on. Unknown names throw
+// NotFound as MetricRegistry does.
+bool EnableCostRightViewFor(Matcher& matcher, const std::vector<std::string>& metric_names);
 
 }  // namespace stereoloop

@@ -14,6 +14,9 @@ struct MetricInfo {
   std::string unit;        // "bits", "%", "px", "points", "fraction".
   Direction direction = Direction::kMinimize;  // Which way is better.
   bool needs_ground_truth = false;
+  // Reads the confidence's cost features, whose left-right difference is best taken from the
+  // matcher's own costs (Matcher::SetCostRightView): the loops turn that on for such metrics.
+  bool uses_cost_right_view = false;
 };
 
 // A metric's value, or the reason it has none. An undefined value (nothing segmented, no valid
