@@ -498,8 +498,8 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
                              ? "held-out"
                              : "cross-fitted"},
                         {"features", ConfidenceFeatureNames(o.inputs)},
-                        {"fit_scenes", Names(o.fit)},
-                        {"calibration_scenes", Names(o.calibration)},
+                        {"fit_scenes", provenance.fit_scenes},
+                        {"calibration_scenes", provenance.calibration_scenes},
                         {"test_scenes", Names(o.test)},
                         {"compiled_max_difference", summary.compiled_max_difference},
                         {"fit", ScoreJson(summary.fit)},
