@@ -94,6 +94,40 @@ TEST(TrainConfidence, RetrainsDeterministicallyOnATinySetAndTheModelPredicts) {
   fs::remove_all(dir);
 }
 
+TEST(TrainConfidence, CrossFittedCalibrationScoresEveryTrainingSceneOutOfFold) {
+  const fs::path dir = fs::temp_directory_path() / "stereoloop-confidence-crossfit-test";
+  fs::remove_all(dir);
+  ConfidenceTrainOptions o;
+  o.family = "bm";
+  o.matcher = "fast-bm";
+  o.inputs = FeatureInputs::kDisparityAndCosts;
+  o.fit = {{"synthetic-a", "synthetic:width=240,height=180,seed=1", {{"numDisparities", 48}}},
+           {"synthetic-b", "synthetic:width=240,height=180,seed=2", {{"numDisparities", 48}}}};
+  o.calibration = {{"synthetic-c", "synthetic:width=240,height=180,seed=3", {{"numDisparities", 48}}}};
+  o.box = {"uniquenessRatio=0:30", "blockSize=5:15"};
+  o.parameter_sets = 2;
+  o.pixels_per_map = 300;
+  o.weak_count = 10;
+  o.seed = 3;
+  o.command = "test";
+  o.calibration_method = ConfidenceTrainOptions::Calibration::kCrossFitted;
+  o.out = dir / "nested" / "a.yml";  // A folder that does not exist yet.
+  const ConfidenceTrainSummary a = TrainConfidence(o, nullptr);
+  // The calibration saw every training pixel, each scored by stumps fitted without its scene.
+  EXPECT_EQ(a.calibration.pixels, a.fit_samples + a.calibration_samples);
+  const ConfidenceModel model = ConfidenceModel::Load(o.out);
+  EXPECT_EQ(model.inputs(), FeatureInputs::kDisparityAndCosts);
+  const std::vector<std::string> all = {"synthetic-a", "synthetic-b", "synthetic-c"};
+  EXPECT_EQ(model.provenance().fit_scenes, all);
+  EXPECT_EQ(model.provenance().calibration_scenes, all);
+  EXPECT_EQ(model.provenance().samples, a.fit_samples + a.calibration_samples);
+  o.out = dir / "b.yml";
+  TrainConfidence(o, nullptr);
+  EXPECT_EQ(ReadTextFile(dir / "nested" / "a.yml"), ReadTextFile(dir / "b.yml"))
+      << "cross-fitted training is not deterministic";
+  fs::remove_all(dir);
+}
+
 TEST(TrainConfidence, RefusesIncompleteOptionsAndScenesWithoutGroundTruth) {
   ConfidenceTrainOptions o;
   std::string error;
