@@ -14,9 +14,14 @@ struct Simd {
   static I SetI(int v) { return cv::v_setall_s32(v); }
   static F SetF(float v) { return cv::v_setall_f32(v); }
   static F Iota() { return F(0.0f, 1.0f, 2.0f, 3.0f); }
-  // kLanes bytes, zero-extended.
+  // kLanes bytes, zero-extended. Reads 8 bytes (a 64-bit vector load): v_load_expand_q reads its
+  // 4 through a misaligned int, which UBSan rightly reports.
   static I LoadBytes(const unsigned char* p) {
-    return cv::v_reinterpret_as_s32(cv::v_load_expand_q(p));
+    cv::v_uint16x8 words, unused16;
+    cv::v_expand(cv::v_load_low(p), words, unused16);
+    cv::v_uint32x4 dwords, unused32;
+    cv::v_expand(words, dwords, unused32);
+    return cv::v_reinterpret_as_s32(dwords);
   }
   static I Min(const I& a, const I& b) { return cv::v_min(a, b); }
   static I Max(const I& a, const I& b) { return cv::v_max(a, b); }
