@@ -166,6 +166,23 @@ void Register(const BenchScene& s, int threads) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
+  // The same with one right-view matcher reused across evaluations, as MatcherPlant does.
+  benchmark::RegisterBenchmark(("ConfidenceWithReusedRightRun" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                 const auto right = bm->Clone();
+                                 const Disparity left = bm->Compute(pair, base);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const Observation o(pair, left, std::nullopt,
+                                                         MatchSource{bm.get(), base, right.get()});
+                                     benchmark::DoNotOptimize(o.Confidence());
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   benchmark::RegisterBenchmark(("ConfidenceWithRightRun" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {
                                  const StereoPair& pair = Pair(s);

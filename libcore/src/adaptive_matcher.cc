@@ -218,8 +218,9 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
 
   // With its source, so that metrics which run the matcher again (lr-consistency, the learned
   // confidence's right-view run) work online as offline.
+  if (!right_matcher_) right_matcher_ = matcher_->Clone();
   const Observation observation(pair_, std::move(disparity), horopter_,
-                                MatchSource{matcher_.get(), f.parameters});
+                                MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
   if (!measure || !f.skipped.empty()) f.metrics.clear();
   if (measure && f.skipped.empty()) {
     Measure(observation, &f);

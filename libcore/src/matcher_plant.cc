@@ -13,8 +13,12 @@
 namespace stereoloop {
 
 struct MatcherPlant::Workers {
-  explicit Workers(const Matcher& prototype) : clones([&prototype] { return prototype.Clone(); }) {}
+  explicit Workers(const Matcher& prototype)
+      : clones([&prototype] { return prototype.Clone(); }),
+        right_clones([&prototype] { return prototype.Clone(); }) {}
   tbb::enumerable_thread_specific<std::unique_ptr<Matcher>> clones;
+  // A second clone per thread for the mirrored runs of the right view (MatchSource).
+  tbb::enumerable_thread_specific<std::unique_ptr<Matcher>> right_clones;
 };
 
 MatcherPlant::MatcherPlant(const StereoPair& pair, std::unique_ptr<Matcher> matcher,
@@ -143,7 +147,8 @@ Plant::Measurement MatcherPlant::Measure(const std::vector<double>& snapped) con
   try {
     // The source lets metrics re-run this matcher (the mirrored pair of lr-consistency).
     const Observation observation(*pair_, std::move(disparity), options_.horopter,
-                                  MatchSource{matcher.get(), params});
+                                  MatchSource{matcher.get(), params,
+                                              workers_->right_clones.local().get()});
     for (auto& nv : EvaluateMetrics(observation, metric_names_)) {
       m.metrics[nv.name] = std::move(nv.value);
     }

@@ -190,7 +190,12 @@ const Disparity& Observation::RightDisparity() const {
                                       : pair_->name + " (right view, mirrored)";
   cv::flip(pair_->right, mirrored.left, 1);
   cv::flip(pair_->left, mirrored.right, 1);
-  const std::unique_ptr<Matcher> matcher = source_->matcher->Clone();
+  std::unique_ptr<Matcher> fresh;
+  Matcher* matcher = source_->right_matcher;
+  if (matcher == nullptr) {
+    fresh = source_->matcher->Clone();
+    matcher = fresh.get();
+  }
   const Disparity flipped = matcher->Compute(mirrored, source_->parameters);
   Disparity right;
   cv::flip(flipped.value, right.value, 1);

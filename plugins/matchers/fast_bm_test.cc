@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "stereoloop/observation.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
 
@@ -213,6 +214,20 @@ TEST(FastBmTest, RejectsWhatOpenCvBmRejects) {
   StereoPair colour = Pair();
   cv::cvtColor(colour.left, colour.left, cv::COLOR_GRAY2BGR);
   EXPECT_ANY_THROW(m.Compute(colour, {}));
+}
+
+TEST(FastBm, AnObservationRunsTheRightViewOnTheMatcherItIsGiven) {
+  const ParameterSet p = {{"numDisparities", 32}, {"blockSize", 9}};
+  FastBm left;
+  const Disparity d = left.Compute(Pair(), p);
+  const Observation fresh(Pair(), d, std::nullopt, MatchSource{&left, p});
+  FastBm right;
+  const Observation reused(Pair(), d, std::nullopt, MatchSource{&left, p, &right});
+  const Disparity& a = fresh.RightDisparity();
+  const Disparity& b = reused.RightDisparity();
+  EXPECT_EQ(right.stats().computes, 1) << "the given matcher ran the mirrored pair";
+  EXPECT_EQ(left.stats().computes, 1) << "the left matcher ran only its own map";
+  EXPECT_TRUE(SameMap(a, b));
 }
 
 TEST(FastBm, RightViewFromTheCostsIsTheMirroredSearchsWinner) {

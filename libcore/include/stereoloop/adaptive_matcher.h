@@ -121,6 +121,7 @@ class AdaptiveMatcher {
 
   RunConfig config_;
   std::unique_ptr<Matcher> matcher_;
+  std::unique_ptr<Matcher> right_matcher_;  // A clone of matcher_ for the right view's runs.
   std::vector<Actuator> actuators_;
   Objective objective_;
   Objective initial_objective_;  // As configured (relative constraints unresolved).

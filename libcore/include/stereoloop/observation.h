@@ -19,6 +19,11 @@ namespace stereoloop {
 struct MatchSource {
   const Matcher* matcher = nullptr;  // Not owned; must outlive the Observation. Only Clone()d.
   ParameterSet parameters;           // The parameters of the run (missing ones: defaults).
+  // Optional, not owned: a Clone() of `matcher` that runs the mirrored pair
+  // (Observation::RightDisparity) instead of a fresh clone per observation, so that its buffers
+  // are reused (a fresh cv::StereoBM costs about a BM compute of allocation on its first run).
+  // Used by one thread at a time; must outlive the Observation.
+  Matcher* right_matcher = nullptr;
 };
 
 // Derived quantities are computed lazily on first use and cached, so ten metrics that all need
