@@ -80,9 +80,7 @@ ConfidenceFeatures::ConfidenceFeatures(const Observation& observation, FeatureIn
         "view's match); build the Observation with a MatchSource");
   }
   const Disparity& disparity = observation.disparity();
-  if (inputs == FeatureInputs::kDisparityAndCosts &&
-      (disparity.best_cost.empty() || disparity.uniqueness_margin.empty() ||
-       disparity.cost_curvature.empty() || disparity.cost_right_disparity.empty())) {
+  if (inputs == FeatureInputs::kDisparityAndCosts && !disparity.HasCostMaps()) {
     throw InvalidArgument(
         "the cost features need a matcher that exposes its matching costs (fast-bm); this "
         "disparity has no best_cost / uniqueness_margin / cost_curvature / "
@@ -169,7 +167,7 @@ void ConfidenceFeatures::ForEachRow(const RowSink& sink) const {
   const int rows = valid_.rows;
   // One band per thread, none under 32 rows: a band's start-up (its first 15 rows' quantities)
   // is a small share of its work.
-  const int bands = std::clamp(std::min(rows / 32, cv::getNumThreads()), 1, std::max(1, rows));
+  const int bands = std::max(1, std::min(rows / 32, cv::getNumThreads()));
   if (bands == 1) {
     ComputeRows(0, rows, sink);
     return;

@@ -29,8 +29,6 @@ namespace {
 
 constexpr const char* kFormat = "stereoloop-confidence-model";
 constexpr int kFormatVersion = 1;
-// Calibration look-up resolution: the score range in this many steps.
-constexpr int kLookUpSize = 4096;
 
 const char* InputsName(FeatureInputs inputs) {
   return inputs == FeatureInputs::kDisparityAndCosts ? "disparity+costs" : "disparity";
@@ -115,12 +113,6 @@ float ConfidenceModel::Score(const int* bins) const {
   return s;
 }
 
-float ConfidenceModel::Calibrate(float score) const {
-  const float t = (score - lookup_lo_) * lookup_scale_;
-  const int k = static_cast<int>(std::clamp(t + 0.5f, 0.0f, static_cast<float>(kLookUpSize - 1)));
-  return lookup_[static_cast<std::size_t>(k)];
-}
-
 cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
   if (features.inputs() != inputs_) {
     throw InvalidArgument(std::string("a confidence model for ") + InputsName(inputs_) +
@@ -131,9 +123,6 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
   const std::vector<FeatureDefinition>& definitions = features.definitions();
   const int n = feature_count_;
   const float* tables = tables_.data();
-  const float* lookup = lookup_.data();
-  const float lookup_lo = lookup_lo_, lookup_scale = lookup_scale_;
-  const float last_entry = static_cast<float>(lookup_.size() - 1);
   features.ForEachRow([&](const FeatureRow& row) {
     const int w = row.width;
     // Each feature's bins for the whole row, as offsets into `tables` (j * kFeatureBins + bin):
@@ -165,9 +154,7 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
       float score = bias_;
       const int* o = offsets.data() + x;
       for (int j = 0; j < n; ++j) score += tables[o[static_cast<std::size_t>(j) * static_cast<std::size_t>(w)]];
-      // Calibrate(), inlined.
-      const float t = (score - lookup_lo) * lookup_scale;
-      p[x] = lookup[static_cast<int>(std::clamp(t + 0.5f, 0.0f, last_entry))];
+      p[x] = Calibrate(score);
     }
   });
   return out;
@@ -342,11 +329,7 @@ namespace {
 // The model inputs for an observation: costs when the disparity has them and a cost model file
 // exists for the family, else the disparity-only model.
 FeatureInputs InputsFor(const Observation& observation, const std::string& family) {
-  const Disparity& d = observation.disparity();
-  if (d.best_cost.empty() || d.uniqueness_margin.empty() || d.cost_curvature.empty() ||
-      d.cost_right_disparity.empty()) {
-    return FeatureInputs::kDisparity;
-  }
+  if (!observation.disparity().HasCostMaps()) return FeatureInputs::kDisparity;
   std::error_code ec;
   const fs::path costs =
       ConfidenceModelFolder() / ConfidenceModelFileName(family, FeatureInputs::kDisparityAndCosts);

@@ -60,9 +60,6 @@ const T* RowOf(const Plane<T>& p, int y) {
   return reinterpret_cast<const T*>(p.data + static_cast<std::size_t>(y) * p.step);
 }
 
-inline int Min(int a, int b) { return a < b ? a : b; }
-inline int Max(int a, int b) { return a > b ? a : b; }
-
 // out[x] = sum of in[x - kRadius .. x + kRadius] for x in [from, to), by vectors.
 template <int kRadius>
 void RowSum(const int* in, int from, int to, int* out) {
@@ -123,7 +120,7 @@ class BandPass {
       float* cols = columns_in_[k];
       for (int x = -kPad; x < width_ + kPad; ++x) {
         cols[x] = x >= 0 && x < width_
-                      ? static_cast<float>(Min(width_ - 1, x + r) - Max(0, x - r) + 1)
+                      ? static_cast<float>(std::min(width_ - 1, x + r) - std::max(0, x - r) + 1)
                       : 1.0f;
       }
     }
@@ -131,11 +128,11 @@ class BandPass {
 
   void Run(int y0, int y1, const RowSink& sink) {
     // Column sums of row y0: the rows of every window around it.
-    for (int r = Max(0, y0 - kMaxRadius); r <= Min(height_ - 1, y0 + kMaxRadius); ++r) MakeRow(r);
+    for (int r = std::max(0, y0 - kMaxRadius); r <= std::min(height_ - 1, y0 + kMaxRadius); ++r) MakeRow(r);
     for (int w = 0; w < kWindows; ++w) {
       int* c = columns_[w];
       const Window& win = kWindowsOf[w];
-      for (int r = Max(0, y0 - win.radius); r <= Min(height_ - 1, y0 + win.radius); ++r) {
+      for (int r = std::max(0, y0 - win.radius); r <= std::min(height_ - 1, y0 + win.radius); ++r) {
         const int* q = Row(r, win.quantity);
         for (int x = 0; x < width_; ++x) c[x] += q[x];
       }
@@ -251,7 +248,7 @@ class BandPass {
   int RoundedDisparity(int q) const { return (q + centre_ + (1 << (shift_ - 1))) >> shift_; }
 
   int RowsIn(int y, int radius) const {
-    return Min(height_ - 1, y + radius) - Max(0, y - radius) + 1;
+    return std::min(height_ - 1, y + radius) - std::max(0, y - radius) + 1;
   }
 
   // The features of row y from the column sums and the ring.
@@ -296,7 +293,7 @@ class BandPass {
             centre = Simd::SetF(static_cast<float>(centre_)),
             rows5 = Simd::SetF(static_cast<float>(RowsIn(y, 2))),
             texture_scale = Simd::SetF(8.0f * static_cast<float>(RowsIn(y, 4))),
-            edge_y = Simd::SetF(static_cast<float>(Min(y, height_ - 1 - y))),
+            edge_y = Simd::SetF(static_cast<float>(std::min(y, height_ - 1 - y))),
             last_x = Simd::SetF(static_cast<float>(w - 1)), min_d = Simd::SetF(in_.min_disparity),
             inv_range = Simd::SetF(1.0f / in_.num_disparities), lane = Simd::Iota();
     for (int x = 0; x < w; x += Simd::kLanes) {
@@ -344,10 +341,10 @@ class BandPass {
     const float* m2 = self_mean_[0];
     const float* m4 = self_mean_[1];
     const float* m8 = self_mean_[2];
-    const int head = Min(w, 8);
+    const int head = std::min(w, 8);
     for (int x = 0; x < head; ++x) {
       const float a = std::min(std::min(m2[x], m4[x]), m8[x]);
-      const float b = std::min(std::min(m2[Max(0, x - 2)], m4[Max(0, x - 4)]), m8[Max(0, x - 8)]);
+      const float b = std::min(std::min(m2[std::max(0, x - 2)], m4[std::max(0, x - 4)]), m8[std::max(0, x - 8)]);
       out[x] = std::min(a, b);
     }
     for (int x = head; x < w; x += Simd::kLanes) {

@@ -32,7 +32,6 @@ struct Simd {
   static I AbsDiff(const I& a, const I& b) { return Abs(a - b); }
   static I ShiftLeft1(const I& a) { return a << 1; }
   static I Round(const F& a) { return cv::v_round(a); }  // To nearest, ties to even.
-  static I Trunc(const F& a) { return cv::v_trunc(a); }
   static F ToF(const I& a) { return cv::v_cvt_f32(a); }
   static F Sqrt(const F& a) { return cv::v_sqrt(a); }
   static I NonZero(const I& a) { return a != cv::v_setzero_s32(); }  // All ones where a != 0.

@@ -32,7 +32,6 @@ struct Simd {
   static I AbsDiff(const I& a, const I& b) { return {_mm256_abs_epi32(_mm256_sub_epi32(a.v, b.v))}; }
   static I ShiftLeft1(const I& a) { return {_mm256_slli_epi32(a.v, 1)}; }
   static I Round(const F& a) { return {_mm256_cvtps_epi32(a.v)}; }  // To nearest, ties to even.
-  static I Trunc(const F& a) { return {_mm256_cvttps_epi32(a.v)}; }
   static F ToF(const I& a) { return {_mm256_cvtepi32_ps(a.v)}; }
   static F Sqrt(const F& a) { return {_mm256_sqrt_ps(a.v)}; }
   static I NonZero(const I& a) {

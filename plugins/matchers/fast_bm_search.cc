@@ -196,11 +196,11 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
       if (right_view) {
         // sad[k] is the cost of right column x - maxD + k at disparity maxD - k: one contiguous
-        // slice of the right row, updated by a vector min. Left of x = maxD + half
-        // OpenCV clamps the window's right columns to the image, and those costs are not the
-        // right pixels' own: they take no part.
+        // slice of the right row, updated by a vector min. (Left of x = maxD + half OpenCV
+        // clamps the window's right columns to the image; the right pixels those costs reach
+        // are left of xr0 below, and masked.)
         const int base = x - g.max_disparity;
-        const int k0 = x < g.max_disparity + half ? nd : std::max(0, -base);
+        const int k0 = std::max(0, -base);
         const int k1 = std::min(nd, w - base);
         T* __restrict rb = right_best + base;
         short* __restrict rd = right_disparity + base;

@@ -152,6 +152,19 @@ class Reference {
   double min_d_, num_d_, block_;
 };
 
+// Every pixel's features through the parallel pass: row y, feature j at columns
+// [j * width, (j + 1) * width). Invalid pixels' values are unspecified but deterministic.
+cv::Mat AllFeatures(const ConfidenceFeatures& features) {
+  cv::Mat m(features.valid().rows, features.valid().cols * features.count(), CV_32F);
+  features.ForEachRow([&](const FeatureRow& row) {
+    for (int j = 0; j < features.count(); ++j) {
+      const float* v = row.values[static_cast<std::size_t>(j)];
+      std::copy(v, v + row.width, m.ptr<float>(row.y) + j * row.width);
+    }
+  });
+  return m;
+}
+
 struct Case {
   const char* matcher;
   FeatureInputs inputs;
@@ -225,21 +238,11 @@ TEST_P(ConfidenceFeaturesDefinition, AnyNumberOfThreadsGivesTheSameFeatures) {
   const Observation o(Synthetic(), matcher->Compute(Synthetic(), params), std::nullopt,
                       MatchSource{matcher.get(), params});
   const ConfidenceFeatures features(o, c.inputs);
-  const auto collect = [&] {
-    cv::Mat m(features.valid().rows, features.valid().cols * features.count(), CV_32F);
-    features.ForEachRow([&](const FeatureRow& row) {
-      for (int j = 0; j < features.count(); ++j) {
-        std::copy(row.values[static_cast<std::size_t>(j)], row.values[static_cast<std::size_t>(j)] + row.width,
-                  m.ptr<float>(row.y) + j * row.width);
-      }
-    });
-    return m;
-  };
   const int threads = cv::getNumThreads();
   cv::setNumThreads(1);
-  const cv::Mat one = collect();
+  const cv::Mat one = AllFeatures(features);
   cv::setNumThreads(4);
-  const cv::Mat four = collect();
+  const cv::Mat four = AllFeatures(features);
   cv::setNumThreads(threads);
   // Invalid pixels' values are unspecified but deterministic: compare everything.
   EXPECT_EQ(cv::norm(one, four, cv::NORM_INF), 0.0);
@@ -263,21 +266,11 @@ TEST_P(ConfidenceFeaturesDefinition, EverySimdLevelGivesTheSameFeaturesBitForBit
   const Observation o(pair, matcher->Compute(pair, params), std::nullopt,
                       MatchSource{matcher.get(), params});
   const ConfidenceFeatures features(o, c.inputs);
-  const auto collect = [&] {
-    cv::Mat m(features.valid().rows, features.valid().cols * features.count(), CV_32F);
-    features.ForEachRow([&](const FeatureRow& row) {
-      for (int j = 0; j < features.count(); ++j) {
-        const float* v = row.values[static_cast<std::size_t>(j)];
-        std::copy(v, v + row.width, m.ptr<float>(row.y) + j * row.width);
-      }
-    });
-    return m;
-  };
   const SimdLevel before = ActiveSimdLevel();
   ASSERT_EQ(SetSimdLevel(SimdLevel::kBaseline), SimdLevel::kBaseline);
-  const cv::Mat baseline = collect();
+  const cv::Mat baseline = AllFeatures(features);
   const SimdLevel best = SetSimdLevel(SupportedSimdLevel());
-  const cv::Mat wide = collect();
+  const cv::Mat wide = AllFeatures(features);
   SetSimdLevel(before);
   ASSERT_NE(best, SimdLevel::kBaseline);
   EXPECT_EQ(cv::norm(baseline, wide, cv::NORM_INF), 0.0)

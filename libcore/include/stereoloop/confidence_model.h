@@ -2,6 +2,7 @@
 // experiments/confidence/train. docs/metrics.md has the model, its features and its validation.
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -57,14 +58,21 @@ class ConfidenceModel {
 
   // The uncalibrated score of quantised features (feature_count() bin indices).
   float Score(const int* bins) const;
-  // The calibrated probability of a score (monotone non-decreasing).
-  float Calibrate(float score) const;
+  // The calibrated probability of a score (monotone non-decreasing). Inline: Predict calls it
+  // once per pixel.
+  float Calibrate(float score) const {
+    const float t = (score - lookup_lo_) * lookup_scale_;
+    return lookup_[static_cast<std::size_t>(std::clamp(t + 0.5f, 0.0f, kLookUpSize - 1.0f))];
+  }
 
   // P(good) for every valid pixel of `features` (whose inputs must be this model's); 0 at
   // invalid pixels. CV_32FC1, full image size. Parallel over rows.
   cv::Mat Predict(const ConfidenceFeatures& features) const;
 
  private:
+  // Calibration look-up resolution: the score range in this many steps.
+  static constexpr int kLookUpSize = 4096;
+
   void BuildLookUp();
 
   std::string family_;

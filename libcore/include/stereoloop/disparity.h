@@ -36,6 +36,12 @@ struct Disparity {
   cv::Mat cost_right_disparity;
 
   cv::Size size() const { return value.size(); }
+  // All four cost maps above are there (best_cost, uniqueness_margin, cost_curvature,
+  // cost_right_disparity): what the confidence's cost features read.
+  bool HasCostMaps() const {
+    return !best_cost.empty() && !uniqueness_margin.empty() && !cost_curvature.empty() &&
+           !cost_right_disparity.empty();
+  }
   int ValidCount() const;  // Valid pixels inside roi.
 
   // From OpenCV's 16-bit fixed-point output (value = 16·d; (minDisparity-1)·16 or less = none).
