@@ -6,9 +6,11 @@ find_package(Ceres REQUIRED)
 
 stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   builtins_marker.cc
+  controllers/bayes.cc
   controllers/ceres_surrogate.cc
   controllers/es_core.cc
   controllers/extremum_seeking.cc
+  controllers/gaussian_process.cc
   controllers/nlopt_controller.cc
   controllers/sweep_controller.cc
   matchers/fast_bm.cc

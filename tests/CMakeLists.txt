@@ -26,8 +26,10 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/libcore/src/pfm_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/plant_test.cc
   ${PROJECT_SOURCE_DIR}/libcore/src/sequence_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/controllers/bayes_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/ceres_surrogate_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/extremum_seeking_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/controllers/gaussian_process_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/nlopt_controller_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/sweep_controller_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_cache_test.cc
@@ -82,7 +84,7 @@ target_include_directories(stereoloop_tests PRIVATE
   ${PROJECT_SOURCE_DIR}/libexperiments/src)
 target_link_libraries(stereoloop_tests PRIVATE
   stereoloop_fuzz_targets stereoloop::plugins OpenCV::imgproc OpenCV::imgcodecs OpenCV::calib3d
-  nlohmann_json::nlohmann_json yaml-cpp TBB::tbb GTest::gtest GTest::gmock)
+  nlohmann_json::nlohmann_json yaml-cpp TBB::tbb Eigen3::Eigen GTest::gtest GTest::gmock)
 target_compile_definitions(stereoloop_tests PRIVATE
   STEREOLOOP_DEFAULT_DATA_DIR="${STEREOLOOP_DATA_DIR}"
   STEREOLOOP_CLI_PATH="$<TARGET_FILE:stereoloop_cli>"

@@ -185,7 +185,7 @@ Setting SettingFor(const std::string& controller, const PlantCase& c) {
 
 std::vector<std::string> ControllerNames() { return ControllerRegistry::Instance().Names(); }
 
-std::string TestName(const std::string& s) {
+std::string ControllerTestName(const std::string& s) {
   std::string out;
   for (char ch : s) out += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
   return out;
@@ -261,7 +261,7 @@ INSTANTIATE_TEST_SUITE_P(
     Every, ControllerReachesMinimum,
     ::testing::Combine(::testing::ValuesIn(ControllerNames()), ::testing::ValuesIn(CaseNames())),
     [](const ::testing::TestParamInfo<ControllerReachesMinimum::ParamType>& info) {
-      return TestName(std::get<0>(info.param)) + "_" + TestName(std::get<1>(info.param));
+      return ControllerTestName(std::get<0>(info.param)) + "_" + ControllerTestName(std::get<1>(info.param));
     });
 
 // ---- the rest of the contract ----------------------------------------------------------------
@@ -429,7 +429,7 @@ TEST_P(ControllerContract, OnlineModeSmoke) {
 
 INSTANTIATE_TEST_SUITE_P(Every, ControllerContract, ::testing::ValuesIn(ControllerNames()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
-                           return TestName(info.param);
+                           return ControllerTestName(info.param);
                          });
 
 TEST(ControllerConformanceTest, EveryBuiltInControllerIsRegistered) {

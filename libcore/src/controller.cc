@@ -1,5 +1,7 @@
 #include "stereoloop/controller.h"
 
+#include <algorithm>
+
 #include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
 
@@ -15,6 +17,14 @@ std::vector<double> Controller::Start(const Plant&, const std::vector<double>&) 
 std::vector<double> Controller::Step(double) {
   throw InvalidArgument("this controller has no online mode; use one that supports "
                         "frame-by-frame adaptation (es)");
+}
+
+Summary RunController(Controller& controller, Plant& plant, const MinimizeOptions& options) {
+  const double measuring_before = plant.measuring_seconds();
+  Summary summary = controller.Minimize(plant, options);
+  summary.measuring_seconds = plant.measuring_seconds() - measuring_before;
+  summary.controller_seconds = std::max(0.0, summary.wall_seconds - summary.measuring_seconds);
+  return summary;
 }
 
 std::map<std::string, std::string> ParseOptionList(const std::vector<std::string>& items) {

@@ -134,7 +134,9 @@ Evaluation Plant::Evaluate(const std::vector<double>& x) {
                           std::to_string(budget_.max_evaluations) + " evaluations");
   }
   Evaluation e;
+  const auto t0 = std::chrono::steady_clock::now();
   Measurement m = MeasureOrReplay(snapped, &e.seconds);
+  measuring_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   e.actuators = ActuatorValues(snapped);
   e.x = std::move(snapped);
   e.metrics = std::move(m.metrics);
@@ -183,12 +185,14 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
       measured[i] = MeasureOrReplay(slots[static_cast<std::size_t>(todo[i])].snapped, &seconds[i]);
     });
   };
+  const auto t0 = std::chrono::steady_clock::now();
   if (budget_.threads > 0) {
     tbb::task_arena arena(budget_.threads);
     arena.execute(run);
   } else {
     run();
   }
+  measuring_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::vector<Evaluation> out;
   out.reserve(slots.size());

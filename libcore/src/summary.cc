@@ -30,6 +30,7 @@ std::string Summary::BriefReport() const {
   os << controller << ": " << ToString(termination) << ", best cost " << Number(best_cost)
      << " after " << evaluations << " evaluations (" << calls << " calls) in "
      << Number(wall_seconds) << " s";
+  if (controller_seconds >= 0.0) os << " (" << Number(controller_seconds) << " s in the controller)";
   if (!message.empty()) os << " — " << message;
   return os.str();
 }

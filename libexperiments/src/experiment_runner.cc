@@ -189,7 +189,7 @@ void RunLoop(const JobSpec& job, const Scene& scene, JobRecord* record) {
   MinimizeOptions minimize;
   minimize.seed = loop_spec.seed;
   loop.plant->set_stop_flag(&StopFlag());
-  const Summary summary = loop.controller->Minimize(*loop.plant, minimize);
+  const Summary summary = RunController(*loop.controller, *loop.plant, minimize);
   // In the order of the record's keys: a failure leaves the fields before it.
   record->termination = ToString(summary.termination);
   record->message = summary.message;

@@ -175,7 +175,7 @@ Summary Minimize(TunePlan& plan, const TuneOptions& options, PlantJournal* journ
   plant.set_stop_flag(&StopFlag());
   Summary summary;
   try {
-    summary = plan.loop.controller->Minimize(plant, minimize);
+    summary = RunController(*plan.loop.controller, plant, minimize);
   } catch (const Cancelled&) {
     if (progress) progress->Finish();
     ThrowIfStopRequested(
@@ -376,6 +376,8 @@ Json ResultJson(const TuneOptions& options, const TunePlan& plan, const Summary&
       {"evaluations", summary.evaluations},
       {"calls", summary.calls},
       {"wall_seconds", summary.wall_seconds},
+      {"measuring_seconds", summary.measuring_seconds},
+      {"controller_seconds", summary.controller_seconds},
       {"iterations", summary.iterations.size()},
   };
   const Json setup = LoopJson(plan.loop, spec);

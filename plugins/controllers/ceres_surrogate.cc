@@ -12,6 +12,7 @@
 #include <numeric>
 #include <utility>
 
+#include "controllers/split_mix.h"
 #include "stereoloop/controller_options.h"
 #include "stereoloop/text.h"
 #include "stereoloop/error.h"
@@ -42,23 +43,7 @@ constexpr double kExpandAbove = 0.75;     // Ratio above which a boundary step e
 constexpr double kSpreadPerMad = 1.4826;  // Median absolute residual -> Gaussian sigma.
 constexpr int kRobustPasses = 4;  // Robust re-fits, each with the scale of the last residuals.
 
-// SplitMix64: a tiny generator whose output is fixed by its definition, so a seed gives the same
-// design on every platform and standard library.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t Next() {
-    std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  int Below(int k) { return static_cast<int>(Next() % static_cast<std::uint64_t>(k)); }
-
- private:
-  std::uint64_t state_;
-};
+using Rng = SplitMix64;
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;

@@ -72,6 +72,11 @@ class ControllerWithOptions : public Controller {
   Options options_;
 };
 
+// controller.Minimize(plant, options) with Summary::measuring_seconds (the plant's measuring time
+// during the call) and Summary::controller_seconds (the rest of its wall time) filled in. Every
+// face runs its controllers through it.
+Summary RunController(Controller& controller, Plant& plant, const MinimizeOptions& options);
+
 // Parses ["k=v", ...] into a map; malformed entries and repeated keys throw InvalidArgument.
 std::map<std::string, std::string> ParseOptionList(const std::vector<std::string>& items);
 

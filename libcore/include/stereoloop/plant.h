@@ -118,6 +118,9 @@ class Plant {
   int evaluations() const { return evaluations_; }  // Measurements so far.
   int calls() const { return calls_; }              // Evaluations served, memo hits included.
   double elapsed_seconds() const;
+  // Wall time spent measuring (Measure and the store's replays, a batch's parallel phase once)
+  // since construction [s]: what a controller's own time is told apart from.
+  double measuring_seconds() const { return measuring_seconds_; }
   const PlantBudget& budget() const { return budget_; }
   const std::vector<Evaluation>& trace() const { return trace_; }  // Empty unless keeps_trace().
   const Evaluation* best() const;  // Lowest cost so far; nullptr before the first evaluation.
@@ -166,6 +169,7 @@ class Plant {
   int calls_ = 0;
   int evaluations_ = 0;
   int frame_ = 0;
+  double measuring_seconds_ = 0.0;
   Evaluation best_;  // A copy, valid when has_best_, so that it needs no trace.
   bool has_best_ = false;
   std::chrono::steady_clock::time_point start_;

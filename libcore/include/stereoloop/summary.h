@@ -42,6 +42,10 @@ struct Summary {
   int evaluations = 0;    // Matcher runs (memo hits excluded).
   int calls = 0;          // Plant evaluations including memo hits.
   double wall_seconds = 0.0;
+  // Of wall_seconds, the time the plant spent measuring and the rest, the controller's own
+  // (its models, its bookkeeping) [s]. Set by RunController; -1 when the run was not timed so.
+  double measuring_seconds = -1.0;
+  double controller_seconds = -1.0;
   std::vector<IterationRecord> iterations;
 
   bool IsSolutionUsable() const {
