@@ -41,7 +41,8 @@ set(STEREOLOOP_EXPERIMENTS_SOURCES
   src/sweep_results.cc
   src/sweep_run.cc
   src/track_run.cc
-  src/tune_run.cc)
+  src/tune_run.cc
+  src/warm_start.cc)
 list(TRANSFORM STEREOLOOP_EXPERIMENTS_SOURCES PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
 
 add_library(stereoloop_experiments SHARED ${STEREOLOOP_EXPERIMENTS_SOURCES})

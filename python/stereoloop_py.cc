@@ -322,7 +322,8 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
               const std::vector<std::string>& constraints, const std::string& controller_name,
               const std::map<std::string, std::string>& options, int budget, std::uint64_t seed,
               double time_limit, int threads, const py::object& horopter,
-              const std::string& preset_name) {
+              const std::string& preset_name, const std::string& warm_start,
+              int warm_start_points) {
   LoadDefaultPluginModules();
   PyScene holder;
   const StereoPair& pair = PairOf(scene, &holder);
@@ -353,6 +354,8 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
   loop.seed = seed;
   tune.progress = false;
   tune.keep_trace = true;
+  tune.warm_start = warm_start;
+  tune.warm_start_points = warm_start_points;
   experiments::TuneOutcome outcome;
   {
     py::gil_scoped_release release;
@@ -363,12 +366,109 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
   for (const Evaluation& e : outcome.trace) {
     py::dict values;
     for (const auto& [k, v] : e.actuators) values[py::str(k)] = ParameterObject(spec.Get(k), v);
+    py::dict metrics;
+    for (const auto& [k, v] : e.metrics) {
+      metrics[py::str(k)] = v.defined() ? py::object(py::float_(v.value)) : py::object(py::none());
+    }
     trace.append(py::dict("index"_a = e.index, "actuators"_a = values, "cost"_a = e.cost.value,
-                          "feasible"_a = e.cost.feasible, "cached"_a = e.cached));
+                          "feasible"_a = e.cost.feasible, "cached"_a = e.cached,
+                          "metrics"_a = metrics));
   }
   result["trace"] = trace;
   return result;
 }
+
+// The loop's plant on one scene, point by point: what an outside optimiser (Optuna, a script)
+// needs to drive the same plant `tune` drives. Built by BuildLoop with tune's defaults (the
+// matcher's recommended preset when no loop part is given); every measurement is memoised.
+class PyPlant {
+ public:
+  PyPlant(const py::object& scene, const std::string& matcher_name, const py::dict& parameters,
+          const py::object& actuators, const std::string& objective_text,
+          const std::vector<std::string>& constraints, const std::string& preset_name,
+          int threads) {
+    LoadDefaultPluginModules();
+    PyScene holder;
+    holder_ = std::make_unique<PyScene>(PyScene{PairOf(scene, &holder)});
+    const auto matcher = MatcherRegistry::Instance().Create(matcher_name);
+    const ParameterSpec& spec = matcher->Spec();
+    LoopSpec loop;
+    loop.matcher = matcher_name;
+    loop.parameters = ParametersFromDict(spec, parameters);
+    loop.preset = preset_name;
+    if (!actuators.is_none()) {
+      for (const auto& a : ActuatorsFrom(actuators, spec)) {
+        const Parameter& p = spec.Get(a.name);
+        loop.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
+      }
+    }
+    loop.objective = objective_text;
+    loop.constraints = constraints;
+    loop.budget.max_evaluations = std::numeric_limits<int>::max();
+    loop.budget.threads = threads;
+    py::gil_scoped_release release;
+    loop_ = BuildLoop(std::move(loop), LoopMode::kOffline, holder_->pair);
+  }
+
+  py::list Actuators() const {
+    const ActuatorSpace& space = loop_.plant->space();
+    py::list out;
+    for (int i = 0; i < space.dimension(); ++i) {
+      const Actuator& a = space.actuator(i);
+      const Parameter& p = space.parameter(i);
+      out.append(py::dict("name"_a = a.name, "lo"_a = ParameterObject(p, a.lo),
+                          "hi"_a = ParameterObject(p, a.hi), "step"_a = space.GridStep(i),
+                          "integer"_a = p.IsIntegral()));
+    }
+    return out;
+  }
+
+  py::dict Start() const {
+    const MatcherPlant& plant = *loop_.plant;
+    return ValuesDict(plant.ActuatorValues(plant.DefaultPoint()));
+  }
+
+  py::dict Evaluate(const py::dict& values) {
+    const MatcherPlant& plant = *loop_.plant;
+    const ParameterSpec& spec = plant.matcher().Spec();
+    const ParameterSet set = ParametersFromDict(spec, values);
+    for (const auto& a : plant.actuators()) {
+      if (!set.count(a.name)) throw InvalidArgument("evaluate: no value for actuator '" + a.name + "'");
+    }
+    for (const auto& [k, v] : set) {
+      const bool actuator = std::any_of(plant.actuators().begin(), plant.actuators().end(),
+                                        [&](const Actuator& a) { return a.name == k; });
+      if (!actuator) throw InvalidArgument("evaluate: '" + k + "' is not an actuator of this plant");
+    }
+    Evaluation e;
+    {
+      py::gil_scoped_release release;
+      e = loop_.plant->Evaluate(loop_.plant->ToNormalized(set));
+    }
+    py::dict metrics;
+    for (const auto& [k, v] : e.metrics) {
+      metrics[py::str(k)] = v.defined() ? py::object(py::float_(v.value)) : py::object(py::none());
+    }
+    return py::dict("cost"_a = e.cost.value, "feasible"_a = e.cost.feasible,
+                    "degenerate"_a = e.cost.degenerate, "cached"_a = e.cached,
+                    "actuators"_a = ValuesDict(e.actuators), "metrics"_a = metrics,
+                    "seconds"_a = e.seconds);
+  }
+
+  int Evaluations() const { return loop_.plant->evaluations(); }
+  std::string ObjectiveText() const { return DescribeObjective(loop_.objective); }
+
+ private:
+  py::dict ValuesDict(const ParameterSet& values) const {
+    const ParameterSpec& spec = loop_.plant->matcher().Spec();
+    py::dict out;
+    for (const auto& [k, v] : values) out[py::str(k)] = ParameterObject(spec.Get(k), v);
+    return out;
+  }
+
+  std::unique_ptr<PyScene> holder_;  // The pair the plant measures on; outlives the loop.
+  Loop loop_;
+};
 
 py::dict CompareDict(const experiments::CompareResult& result, const std::string& out) {
   const experiments::ReportStats& report = result.report;
@@ -623,12 +723,14 @@ PYBIND11_MODULE(stereoloop, m) {
         "constraints"_a = std::vector<std::string>{}, "controller"_a = "",
         "options"_a = std::map<std::string, std::string>{}, "budget"_a = 200, "seed"_a = 1,
         "time_limit"_a = 0.0, "threads"_a = 0, "horopter"_a = py::none(), "preset"_a = "",
+        "warm_start"_a = "", "warm_start_points"_a = 0,
         "Tunes matcher parameters in closed loop on one scene, as 'stereoloop tune' does, with "
         "the same defaults: with no preset, actuators, objective or controller the matcher's "
         "recommended preset (bm-expected-error for opencv-bm and fast-bm), else the built-in "
         "loop (es on uniquenessRatio, p8-entropy). actuators: {name: (lo, hi) or None} or "
-        "['name=lo:hi']. Returns the content of result.json as a dict, plus 'trace' (one "
-        "entry per plant call).");
+        "['name=lo:hi']. warm_start: a trace.csv, result.json, best_config.yaml or .json list of "
+        "points of an earlier run to start from (as --warm-start). Returns the content of "
+        "result.json as a dict, plus 'trace' (one entry per plant call, with its metrics).");
 
   m.def(
       "plots_dir", [] { return experiments::PlotsFolder().string(); },
@@ -646,6 +748,28 @@ PYBIND11_MODULE(stereoloop, m) {
         "values, True a bare flag. Returns output; raises stereoloop.Error saying why when "
         "there is no plot (no Python or matplotlib for the interpreter, $STEREOLOOP_PYTHON "
         "else /usr/bin/python3; a failing script) and NotFound for an unknown kind.");
+
+  py::class_<PyPlant>(m, "Plant",
+                      "The plant tune drives, point by point, for outside optimisers: the same "
+                      "loop (preset, actuators, objective, constraints) as tune() with the same "
+                      "defaults. evaluate({actuator: value}) measures one point (memoised).")
+      .def(py::init<const py::object&, const std::string&, const py::dict&, const py::object&,
+                    const std::string&, const std::vector<std::string>&, const std::string&,
+                    int>(),
+           "scene"_a, "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
+           "actuators"_a = py::none(), "objective"_a = "",
+           "constraints"_a = std::vector<std::string>{}, "preset"_a = "", "threads"_a = 1)
+      .def_property_readonly("actuators", &PyPlant::Actuators,
+                             "[{name, lo, hi, step (0 = continuous), integer}] in order")
+      .def_property_readonly("start", &PyPlant::Start, "The start point's actuator values")
+      .def_property_readonly("evaluations", &PyPlant::Evaluations,
+                             "Points measured so far (memo hits excluded)")
+      .def_property_readonly("objective", &PyPlant::ObjectiveText,
+                             "The objective with its constraints, as tune reports it")
+      .def("evaluate", &PyPlant::Evaluate, "values"_a,
+           "Measures the point {actuator: value} (snapped to the lattice, clamped into the "
+           "box): {cost, feasible, degenerate, cached, actuators (as snapped), metrics, "
+           "seconds}");
 
   py::class_<AdaptiveMatcher>(m, "AdaptiveMatcher",
                               "The tuned or self-tuning matcher, one compute() per frame. Not "

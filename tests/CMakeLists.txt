@@ -57,6 +57,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/libexperiments/src/plot_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/confidence_train_test.cc
   ${PROJECT_SOURCE_DIR}/libexperiments/src/sweep_run_test.cc
+  ${PROJECT_SOURCE_DIR}/libexperiments/src/warm_start_test.cc
   bad_input_matrix_test.cc
   cli_test.cc
   compare_cli_test.cc

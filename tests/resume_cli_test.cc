@@ -154,7 +154,7 @@ CsvTable TraceWithoutTiming(const fs::path& dir) {
 
 nlohmann::json ResultWithoutTiming(const fs::path& dir) {
   nlohmann::json j = ReadJson(dir / "result.json");
-  j.erase("wall_seconds");
+  for (const char* key : {"wall_seconds", "measuring_seconds", "controller_seconds"}) j.erase(key);
   return j;
 }
 
@@ -208,7 +208,13 @@ INSTANTIATE_TEST_SUITE_P(
                  "tune --scene synthetic:width=320,height=240,seed=3 --matcher opencv-bm "
                  "--set numDisparities=32 --actuator uniquenessRatio=0:30 "
                  "--actuator blockSize=5:21 --objective outlier-fraction+lr-consistency "
-                 "--controller sweep --option refine=2 --budget 500 --threads 2"}),
+                 "--controller sweep --option refine=2 --budget 500 --threads 2"},
+        // A model of every earlier point: the replayed ones must lead it along the same path.
+        TuneCase{"bayes",
+                 "tune --scene synthetic:width=320,height=240,seed=3 --matcher opencv-bm "
+                 "--set numDisparities=32 --actuator uniquenessRatio=0:40 "
+                 "--actuator blockSize=5:25 --objective outlier-fraction+lr-consistency "
+                 "--controller bayes --option batch=2 --budget 40 --threads 2"}),
     [](const ::testing::TestParamInfo<TuneCase>& info) { return std::string(info.param.name); });
 
 TEST(TuneJournalTest, AnotherRunsJournalIsReplacedAndFreshStartsOver) {

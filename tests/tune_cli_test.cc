@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -464,6 +465,83 @@ TEST(TuneCliTest, GroundTruthObjectiveOnASceneWithoutGroundTruth) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_THAT(r.output, HasSubstr("ground truth"));
   EXPECT_FALSE(fs::exists(dir / "out" / "result.json"));
+}
+
+// A warm start from an earlier run's files: its points are measured first, with the start, and
+// count against the budget; bayes takes them as its design; every controller starts from the
+// best. Files of another matcher or actuator set are refused before anything runs.
+TEST(TuneCliTest, WarmStartFromAnEarlierRunsFiles) {
+  const fs::path dir = MakeTempDir("tune-warm");
+  const std::string loop = std::string(kBm) +
+                           " --actuator uniquenessRatio=0:40 --actuator textureThreshold=0:20"
+                           " --objective density --controller bayes --budget 12";
+  const CommandResult first = Tune(loop, dir / "first");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const nlohmann::json earlier = ReadJson(dir / "first" / "result.json");
+
+  const CommandResult warm = Tune(loop + " --warm-start " + Quote(dir / "first" / "trace.csv") +
+                                      " --warm-start-points 3",
+                                  dir / "warm");
+  ASSERT_EQ(warm.exit_code, 0) << warm.output;
+  EXPECT_THAT(warm.output, HasSubstr("warm start: 3 points of"));
+  const nlohmann::json result = ReadJson(dir / "warm" / "result.json");
+  EXPECT_EQ(result["warm_start"]["kind"], "trace");
+  ASSERT_EQ(result["warm_start"]["points"].size(), 3u);
+  // The first warm point is the earlier run's best; the best can only be as good or better.
+  EXPECT_EQ(result["warm_start"]["points"][0]["uniquenessRatio"],
+            earlier["best_actuators"]["uniquenessRatio"]);
+  EXPECT_LE(result["cost"].get<double>(), earlier["cost"].get<double>());
+  EXPECT_EQ(result["evaluations"], 12);
+  EXPECT_GE(result["controller_seconds"].get<double>(), 0.0);
+  EXPECT_GT(result["measuring_seconds"].get<double>(), 0.0);
+
+  // best_config.yaml and result.json lend their best point; any controller starts from it.
+  for (const char* file : {"best_config.yaml", "result.json"}) {
+    SCOPED_TRACE(file);
+    const fs::path out = dir / (std::string("from-") + file);
+    const CommandResult r =
+        Tune(std::string(kBm) +
+                 " --actuator uniquenessRatio=0:40 --actuator textureThreshold=0:20 --objective "
+                 "density --controller nlopt:LN_SBPLX --budget 6 --warm-start " +
+                 Quote(dir / "first" / file),
+             out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("warm start: 1 point of"));
+    EXPECT_LE(ReadJson(out / "result.json")["cost"].get<double>(), earlier["cost"].get<double>());
+  }
+
+  // Another actuator set, another matcher, an unreadable file: errors that say which.
+  const CommandResult other_set =
+      Tune(std::string(kBm) + " --actuator uniquenessRatio=0:40 --objective density --budget 4 " +
+               "--warm-start " + Quote(dir / "first" / "trace.csv"),
+           dir / "bad1");
+  EXPECT_EQ(other_set.exit_code, 1) << other_set.output;
+  EXPECT_THAT(other_set.output, HasSubstr("textureThreshold, which is not an actuator of this run"));
+  const CommandResult other_matcher =
+      Tune(std::string(kSgbm) + " --actuator uniquenessRatio=0:40 --actuator textureThreshold=0:20" +
+               " --objective density --budget 4 --warm-start " +
+               Quote(dir / "first" / "best_config.yaml"),
+           dir / "bad2");
+  EXPECT_NE(other_matcher.exit_code, 0) << other_matcher.output;
+  const CommandResult other_matcher_result =
+      Tune(std::string(kSgbm) + " --actuator uniquenessRatio=0:40 --objective density --budget 4" +
+               " --warm-start " + Quote(dir / "first" / "result.json"),
+           dir / "bad3");
+  EXPECT_EQ(other_matcher_result.exit_code, 1) << other_matcher_result.output;
+  EXPECT_THAT(other_matcher_result.output,
+              HasSubstr("written for matcher 'opencv-bm', but this run tunes 'opencv-sgbm'"));
+  std::ofstream(dir / "broken.json") << "[{\"uniquenessRatio\": 3,";
+  const CommandResult broken =
+      Tune(loop + " --warm-start " + Quote(dir / "broken.json"), dir / "bad4");
+  EXPECT_EQ(broken.exit_code, 1) << broken.output;
+  EXPECT_THAT(broken.output, HasSubstr("is not valid JSON"));
+  const CommandResult missing =
+      Tune(loop + " --warm-start " + Quote(dir / "none.csv"), dir / "bad5");
+  EXPECT_EQ(missing.exit_code, 1) << missing.output;
+  EXPECT_THAT(missing.output, HasSubstr("cannot read the file"));
+  for (const char* bad : {"bad1", "bad3", "bad4", "bad5"}) {
+    EXPECT_FALSE(fs::exists(dir / bad / "result.json")) << bad;
+  }
 }
 
 }  // namespace

@@ -51,9 +51,20 @@ int RunTune(int argc, char** argv) {
   app.add_flag("--no-plot", no_plot, "Do not draw convergence.png");
   app.add_flag("--fresh", options.fresh,
                "Start over: ignore the tune.journal.jsonl an earlier run left in --out");
+  std::string warm_start;
+  app.add_option("--warm-start", warm_start,
+                 "Start from an earlier run: its trace.csv (the lowest-cost points), result.json "
+                 "or best_config.yaml (its best point), or a .json list of points "
+                 "[{\"NAME\": value, ...}]; of the same matcher and actuators. The points are "
+                 "measured first, with the start, within the budget");
+  app.add_option("--warm-start-points", options.warm_start_points,
+                 "Points a --warm-start keeps (a trace's lowest-cost ones); 0 = 2n + 1 for n "
+                 "actuators")
+      ->default_val(0);
   ParseArguments(app, argc, argv);
   ApplyConfigFile(app, &options);
   options.out = out;
+  options.warm_start = warm_start;
   options.plot = !no_plot;
   std::string error;
   RequireValid(options.IsValid(&error), error);

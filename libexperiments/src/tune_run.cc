@@ -12,6 +12,7 @@
 #include "stereoloop/experiments/output_lock.h"
 #include "stereoloop/experiments/plant_journal.h"
 #include "stereoloop/experiments/stop_request.h"
+#include "stereoloop/experiments/warm_start.h"
 #include "stereoloop/experiments/plot.h"
 #include "stereoloop/experiments/progress.h"
 #include "stereoloop/experiments/ros2_yaml.h"
@@ -37,6 +38,7 @@ struct TunePlan {
   ConfiguredMatcher configured;
   PlantBudget budget;
   Loop loop;
+  std::optional<WarmStart> warm;
 };
 
 // Names first (controller, options, metrics), then the scene and what depends on it; all of it
@@ -59,6 +61,12 @@ void Plan(TuneOptions* options, TunePlan* out) {
   plan.loop = BuildLoop(std::move(request), plan.scene.pair, plan.scene.horopter,
                         *plan.configured.matcher, plan.configured.parameters, plan.budget,
                         /*ground_truth_metrics=*/true);
+  if (!options->warm_start.empty()) {
+    const int n = static_cast<int>(plan.loop.actuators.size());
+    plan.warm = ReadWarmStart(options->warm_start, plan.configured.name, plan.loop.actuators,
+                              options->warm_start_points > 0 ? options->warm_start_points
+                                                             : DefaultWarmStartPoints(n));
+  }
 }
 
 std::string BoxText(const ParameterSpec& spec, const std::vector<Actuator>& actuators) {
@@ -90,6 +98,11 @@ void PrintPlan(const TunePlan& plan, std::uint64_t seed, std::ostream& log) {
       << ")\n"
       << "controller: " << loop.controller_name;
   for (const auto& [k, v] : loop.controller_options) log << " " << k << "=" << v;
+  if (plan.warm) {
+    log << "\nwarm start: " << plan.warm->points.size() << " point"
+        << (plan.warm->points.size() == 1 ? "" : "s") << " of " << plan.warm->file.string() << " ("
+        << plan.warm->kind << "), measured first with the start";
+  }
   log << "\nbudget:     " << plan.budget.max_evaluations << " evaluations"
       << (plan.budget.time_limit_seconds > 0
               ? ", " + FormatShort(plan.budget.time_limit_seconds) + " s"
@@ -98,19 +111,27 @@ void PrintPlan(const TunePlan& plan, std::uint64_t seed, std::ostream& log) {
       << std::flush;
 }
 
+// The warm start as the journal's fingerprint and result.json record it.
+Json WarmStartJson(const WarmStart& warm, const ParameterSpec& spec) {
+  Json points = Json::array();
+  for (const ParameterSet& p : warm.points) points.push_back(ParametersJson(spec, p));
+  return {{"file", warm.file.string()}, {"kind", warm.kind}, {"points", points}};
+}
+
 // The journal: measurements of an earlier, killed run of the same settings. Its fingerprint is
 // everything that determines the results (not the threads: EvaluateBatch gives the same trace on
 // any number; not the folder or the plot).
 std::unique_ptr<PlantJournal> OpenJournal(const TuneOptions& options, const TunePlan& plan,
                                           std::ostream* log) {
   const ParameterSpec& spec = plan.configured.matcher->Spec();
-  const Json run = {{"scene", SceneFingerprintJson(options.scene, plan.scene)},
+  Json run = {{"scene", SceneFingerprintJson(options.scene, plan.scene)},
                     {"matcher", plan.configured.name},
                     {"parameters", ParametersJson(spec, plan.configured.parameters)},
                     {"loop", LoopJson(plan.loop, spec)},
                     {"max_evaluations", plan.budget.max_evaluations},
                     {"time_limit_seconds", plan.budget.time_limit_seconds},
                     {"seed", options.loop.seed}};
+  if (plan.warm) run["warm_start"] = WarmStartJson(*plan.warm, spec);
   const fs::path journal_path = options.out / kTuneJournalFile;
   if (options.fresh) {
     std::error_code ignored;
@@ -175,6 +196,7 @@ Summary Minimize(TunePlan& plan, const TuneOptions& options, PlantJournal* journ
   plant.set_stop_flag(&StopFlag());
   Summary summary;
   try {
+    if (plan.warm) ApplyWarmStart(*plan.warm, plant, &minimize);
     summary = RunController(*plan.loop.controller, plant, minimize);
   } catch (const Cancelled&) {
     if (progress) progress->Finish();
@@ -394,6 +416,7 @@ Json ResultJson(const TuneOptions& options, const TunePlan& plan, const Summary&
   result["budget"] = {{"max_evaluations", plan.budget.max_evaluations},
                       {"time_limit_seconds", plan.budget.time_limit_seconds},
                       {"threads", plan.budget.threads}};
+  if (plan.warm) result["warm_start"] = WarmStartJson(*plan.warm, spec);
   result["files"] = written;
   return result;
 }
@@ -434,6 +457,14 @@ void PrintOutcome(const TunePlan& plan, const TuneOutcome& outcome, const fs::pa
 bool TuneOptions::IsValid(std::string* error) const {
   if (!scene.IsValid(error, /*source_required=*/pair == nullptr) || !matcher.IsValid(error) ||
       !loop.IsValid(error)) {
+    return false;
+  }
+  if (warm_start_points < 0) {
+    if (error) *error = "--warm-start-points " + std::to_string(warm_start_points) + ": must be >= 0 (0 = 2n + 1)";
+    return false;
+  }
+  if (warm_start_points > 0 && warm_start.empty()) {
+    if (error) *error = "--warm-start-points needs --warm-start FILE";
     return false;
   }
   if (scene.roi.empty()) return true;

@@ -13,7 +13,7 @@ CLI = os.environ.get("STEREOLOOP_CLI", "")
 DATA = pathlib.Path(os.environ.get("STEREOLOOP_DATA",
                                    pathlib.Path(__file__).resolve().parents[3] / "shared" / "data"))
 # Fields that measure time, not the run.
-TIMING = {"wall_seconds", "seconds", "mean_wall_seconds"}
+TIMING = {"wall_seconds", "seconds", "mean_wall_seconds", "measuring_seconds", "controller_seconds"}
 
 
 def cli(*args):
@@ -141,3 +141,24 @@ def test_compare_rejects_a_bad_experiment_before_any_job(tmp_path):
     with pytest.raises(stereoloop.Error, match="unknown matcher"):
         stereoloop.compare(str(experiment), str(tmp_path / "out"))
     assert not (tmp_path / "out" / "jobs").exists()
+
+
+def test_plant_measures_what_tune_measures():
+    # The plant outside optimisers drive is tune's: the same default loop, the same costs.
+    scene = stereoloop.load_scene("synthetic:width=160,height=120")
+    result = stereoloop.tune(scene, "opencv-bm", parameters={"numDisparities": 32}, budget=6,
+                             controller="bayes", preset="bm-expected-error")
+    plant = stereoloop.Plant(scene, "opencv-bm", parameters={"numDisparities": 32},
+                             preset="bm-expected-error")
+    assert [a["name"] for a in plant.actuators] == list(result["best_actuators"])
+    assert plant.objective.startswith("predicted-bad-2")
+    for entry in result["trace"]:
+        got = plant.evaluate(entry["actuators"])
+        assert got["cost"] == entry["cost"]
+        assert got["feasible"] == entry["feasible"]
+    assert plant.evaluations == len({tuple(e["actuators"].values()) for e in result["trace"]})
+    assert plant.evaluate(plant.start)["cached"]
+    with pytest.raises(Exception, match="not an actuator"):
+        plant.evaluate(dict(plant.start, preFilterCap=20))
+    with pytest.raises(Exception, match="no value for actuator"):
+        plant.evaluate({"blockSize": 9})

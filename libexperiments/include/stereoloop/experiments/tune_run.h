@@ -36,6 +36,12 @@ struct TuneOptions {
   const StereoPair* pair = nullptr;
   // Keep the plant's trace in the outcome (for callers that return it; the CLI writes trace.csv).
   bool keep_trace = false;
+  // Start from an earlier run (warm_start.h: a trace.csv, result.json, best_config.yaml or a
+  // list of points); empty = none. Its points are measured first, with the start, within the
+  // budget; the controller starts from the best of them.
+  std::filesystem::path warm_start;
+  // Points a warm start keeps (a trace's lowest-cost ones); 0 = 2n + 1 for n actuators. >= 0.
+  int warm_start_points = 0;
 
   // Flag combinations and syntax (no file, no registry); false with the rule broken otherwise.
   bool IsValid(std::string* error) const;
