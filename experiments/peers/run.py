@@ -48,6 +48,16 @@ SCENES = {
     "Baby1": ("middlebury2006/Baby1", 48),
     "Rocks1": ("middlebury2006/Rocks1", 64),
 }
+# Scenes for choosing bayes's defaults (--scenes tuning), none of them a study scene, so that the
+# study judges defaults that were not fitted to it.
+TUNING_SCENES = {
+    "tsukuba": ("middlebury2001_2003/tsukuba", 16),
+    "venus": ("middlebury2001_2003/venus", 32),
+    "Bowling1": ("middlebury2006/Bowling1", 80),
+    "Lampshade1": ("middlebury2006/Lampshade1", 80),
+    "Monopoly": ("middlebury2006/Monopoly", 64),
+    "Flowerpots": ("middlebury2006/Flowerpots", 64),
+}
 FAMILIES = {
     "bm": {"matcher": "opencv-bm", "preset": "bm-expected-error", "actuators": None,
            "parameters": {}},
@@ -80,13 +90,23 @@ def parameters_of(family, scene):
     return dict(FAMILIES[family]["parameters"], numDisparities=SCENES[scene][1])
 
 
+def controller_of(method):
+    """'bayes' -> ('bayes', {}); 'bayes[initial_points=5,xi=0.1]' -> ('bayes', {...})."""
+    if "[" not in method:
+        return method, {}
+    name, rest = method.split("[", 1)
+    options = dict(item.split("=", 1) for item in rest.rstrip("]").split(",") if item)
+    return name, options
+
+
 def run_stereoloop(family, scene, method, seed, budget):
     import stereoloop
     fam = FAMILIES[family]
+    controller, options = controller_of(method)
     t0 = time.time()
     r = stereoloop.tune(scene_of(scene), fam["matcher"], parameters=parameters_of(family, scene),
-                        actuators=fam["actuators"], preset=fam["preset"], controller=method,
-                        budget=budget, seed=seed, threads=1)
+                        actuators=fam["actuators"], preset=fam["preset"], controller=controller,
+                        options=options, budget=budget, seed=seed, threads=1)
     wall = time.time() - t0
     costs, gt = [], []
     for e in r["trace"]:
@@ -139,12 +159,16 @@ def run_optuna(family, scene, method, seed, budget):
 
 def job(args):
     family, scene, method, seed, budget, out = args
-    path = os.path.join(out, "runs", family, scene, f"{method.replace(':', '_')}-{seed}.json")
+    safe = "".join(c if c.isalnum() or c in "-_.=" else "_" for c in method)
+    path = os.path.join(out, "runs", family, scene, f"{safe}-{seed}.json")
     if os.path.exists(path):
         with open(path) as f:
-            return (family, scene, method, seed), json.load(f)
+            kept = json.load(f)
+        if kept.get("budget") == budget:
+            return (family, scene, method, seed), kept
     run = run_optuna if method.startswith("optuna:") else run_stereoloop
     result = run(family, scene, method, seed, budget)
+    result["budget"] = budget
     atomic_json(path, result)
     return (family, scene, method, seed), result
 
@@ -222,21 +246,23 @@ def report(study, methods, seeds):
             cells = [("**" + fmt(v) + "**") if v == low else fmt(v) for v in row]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
     # The comparisons the controller is judged by.
-    lines.append("\n**bayes against Optuna** (plants where bayes's mean best cost is no worse / lower)\n")
+    ours = next(m for m in methods if m.startswith("bayes"))
+    lines.append(f"\n**{ours} against Optuna** (plants where its mean best cost is no worse / "
+                 "lower)\n")
     lines.append("| comparison | plants |")
     lines.append("|---|---|")
     n = len(plants)
     for k, other, op in [(25, "optuna:tpe", "<="), (10, "optuna:random", "<"), (10, "optuna:tpe", "<="),
                          (50, "optuna:tpe", "<="), (100, "optuna:tpe", "<="),
                          (25, "optuna:cmaes", "<=")]:
-        if k not in BUDGETS:
+        if k not in BUDGETS or other not in methods:
             continue
         wins = 0
         for p in plants.values():
-            a, b = p["methods"]["bayes"]["best"][k], p["methods"][other]["best"][k]
+            a, b = p["methods"][ours]["best"][k], p["methods"][other]["best"][k]
             wins += (a <= b) if op == "<=" else (a < b)
         word = "no worse than" if op == "<=" else "lower than"
-        lines.append(f"| after {k}: bayes {word} {other} | {wins} of {n} |")
+        lines.append(f"| after {k}: {ours} {word} {other} | {wins} of {n} |")
     lines.append("\n**Evaluations to come within 1 % of the best cost known on the plant** "
                  "(mean over the seeds that reached it; runs that reached it / seeds)\n")
     lines.append("| plant | " + " | ".join(methods) + " |")
@@ -291,7 +317,7 @@ def plot(study, methods, path):
             avg = [sum(c[i] for c in curves) / len(curves) for i in range(n)]
             style = "-" if not m.startswith("optuna") else "--"
             ax.plot(range(1, n + 1), [max(v, 1e-4) for v in avg], style, label=m,
-                    linewidth=2.2 if m == "bayes" else 1.2)
+                    linewidth=2.2 if m.startswith("bayes") else 1.2)
         ax.set_yscale("log")
         ax.set_xlabel("evaluations")
         ax.set_ylabel("(best cost - best known) / |best known|, mean over scenes and seeds")
@@ -309,19 +335,32 @@ def main():
     ap.add_argument("--quick", action="store_true", help="two scenes, two seeds, budget 25")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--scenes", choices=["study", "tuning"], default="study",
+                    help="study: the six study scenes; tuning: six others, on which bayes's "
+                         "defaults were chosen")
+    ap.add_argument("--budget", type=int, default=0,
+                    help="evaluations per run (default 100; 25 with --quick)")
     ap.add_argument("--family", action="append", choices=sorted(FAMILIES))
+    ap.add_argument("--method", action="append",
+                    help="run these methods only (e.g. bayes, optuna:tpe, 'bayes[xi=0.1]'; "
+                         "default: every method of the study)")
     args = ap.parse_args()
     try:
         import optuna  # noqa: F401
     except ImportError:
         sys.exit("experiments/peers/run.py needs Optuna: scripts/setup peers (Debian's python3-optuna)")
     families = args.family or sorted(FAMILIES)
+    if args.scenes == "tuning":
+        SCENES.clear()
+        SCENES.update(TUNING_SCENES)
     scenes = ["teddy", "Rocks1"] if args.quick else list(SCENES)
     seeds = list(range(1, (2 if args.quick else args.seeds) + 1))
-    budget = 25 if args.quick else 100
+    budget = args.budget or (25 if args.quick else 100)
     global BUDGETS
     BUDGETS = [k for k in BUDGETS if k <= budget]
-    methods = STEREOLOOP + OPTUNA
+    methods = args.method or STEREOLOOP + OPTUNA
+    if not any(m.startswith("bayes") for m in methods):
+        sys.exit("--method: the report compares bayes with the others; include a bayes method")
     jobs = [(f, s, m, seed, budget, args.out) for f in families for s in scenes for m in methods
             for seed in seeds]
     runs = {}

@@ -40,13 +40,19 @@ constexpr int kSearchStarts = 3;
 constexpr double kContinuousSteps[] = {0.25, 0.1, 0.03, 0.01, 3e-3, 1e-3, 3e-4, 1e-4};
 // Maximin Latin hypercube: the best of this many draws by the least pairwise distance.
 constexpr int kDesignDraws = 20;
+// The star design's move from the start along each axis [box].
+constexpr double kStarStep = 0.25;
 
 void DeclareBayes(OptionBinder& b, BayesOptions& o) {
   b.Add("initial_points", &o.initial_points,
-        "points of the initial design, the start included; 0 = 2n + 1 (n actuators); points the "
-        "plant measured before count towards it")
+        "points of the initial design, the start included; 0 = max(3, 2n - 1) (n actuators); "
+        "points the plant measured before count towards it")
       .AtLeast(0)
       .Word("auto", 0);
+  b.AddChoice("design", &o.design,
+              {{"lhs", BayesOptions::Design::kLatinHypercube}, {"star", BayesOptions::Design::kStar}},
+              "initial design: lhs = the start and a maximin Latin hypercube; star = the start "
+              "and each actuator moved alone a quarter of the box each way (topped up by lhs)");
   b.Add("batch", &o.batch,
         "proposals per iteration, evaluated in parallel; k > 1 by the kriging believer, 1..64")
       .AtLeast(1)
@@ -67,6 +73,11 @@ void DeclareBayes(OptionBinder& b, BayesOptions& o) {
         "random restarts of the marginal-likelihood fit of the hyperparameters, 0..20")
       .AtLeast(0)
       .AtMost(20);
+  b.Add("length_prior", &o.length_prior,
+        "spread [ln units] of the log-normal prior on each length scale (median half the box); "
+        "0 = none, 0..10")
+      .AtLeast(0)
+      .AtMost(10);
   b.Add("max_iterations", &o.max_iterations, "iterations before NO_CONVERGENCE, >= 1").AtLeast(1);
 }
 
@@ -129,6 +140,20 @@ class Search {
       out.push_back(std::move(x));
     };
     add(start);
+    if (options_.design == BayesOptions::Design::kStar) {
+      // One actuator at a time from the start, a quarter of the box each way (half a box inward
+      // where the start is too near an end): the costs along each axis fix its length scale.
+      for (int i = 0; i < n_ && known() + static_cast<int>(out.size()) < size; ++i) {
+        for (double sign : {-1.0, 1.0}) {
+          if (known() + static_cast<int>(out.size()) >= size) break;
+          std::vector<double> x = start;
+          double v = start[i] + sign * kStarStep;
+          if (v < 0.0 || v > 1.0) v = start[i] - sign * 2.0 * kStarStep;
+          x[i] = std::clamp(v, 0.0, 1.0);
+          add(std::move(x));
+        }
+      }
+    }
     const int need = size - known() - static_cast<int>(out.size());
     if (need <= 0) return out;
     std::vector<std::vector<double>> best;
@@ -192,7 +217,10 @@ class Search {
     cost_.SetData(xs, ys);
     if (static_cast<int>(xs.size()) < kRefitAlwaysBelow ||
         xs.size() >= (1.0 + kRefitGrowth) * fitted_size_) {
-      cost_.Fit(gp::FitBounds{}, fitted_size_ == 0 ? options_.fit_restarts : std::min(1, options_.fit_restarts),
+      gp::FitBounds bounds;
+      bounds.length_prior_sd = options_.length_prior;
+      cost_.Fit(bounds,
+                fitted_size_ == 0 ? options_.fit_restarts : std::min(1, options_.fit_restarts),
                 0x5eedULL + static_cast<std::uint64_t>(iteration));
       fitted_size_ = static_cast<double>(xs.size());
     }
@@ -430,7 +458,7 @@ void Bayes::SetOptions(const std::map<std::string, std::string>& options) {
 }
 
 int Bayes::InitialPoints(int n) const {
-  return options_.initial_points > 0 ? options_.initial_points : 2 * n + 1;
+  return options_.initial_points > 0 ? options_.initial_points : std::max(3, 2 * n - 1);
 }
 
 bool Bayes::IsValid(const Plant& plant, std::string* error) const {

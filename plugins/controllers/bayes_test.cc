@@ -73,7 +73,7 @@ TEST(BayesTest, PointsThePlantMeasuredBeforeAreItsData) {
   ASSERT_EQ(plant.evaluations(), 9);
   const Summary s = Bayes().Minimize(plant, MinimizeOptions{});
   ASSERT_TRUE(s.IsSolutionUsable()) << s.BriefReport();
-  // The design (2n + 1 = 9 points) is complete already: every later measurement is a proposal,
+  // The design (2n - 1 = 7 points) is complete already: every later measurement is a proposal,
   // and none repeats a warm point.
   std::set<std::vector<double>> seen;
   for (const Evaluation& e : plant.trace()) {
@@ -86,7 +86,7 @@ TEST(BayesTest, PointsThePlantMeasuredBeforeAreItsData) {
 
 TEST(BayesTest, BatchesProposeDistinctPointsAndDoNotDependOnThreads) {
   auto run = [](int threads) {
-    FunctionPlant plant(BmLikeAxes(), BmLikeCost, PlantBudget{29, 0.0, threads});
+    FunctionPlant plant(BmLikeAxes(), BmLikeCost, PlantBudget{27, 0.0, threads});
     Bayes bayes;
     bayes.SetOptions({{"batch", "4"}});
     const Summary s = bayes.Minimize(plant, MinimizeOptions{});
@@ -99,8 +99,8 @@ TEST(BayesTest, BatchesProposeDistinctPointsAndDoNotDependOnThreads) {
   const auto [two, xs2] = run(2);
   EXPECT_EQ(xs1, xs2);
   EXPECT_EQ(one.best_cost, two.best_cost);
-  // 9 design points, then 5 iterations of 4 proposals.
-  EXPECT_EQ(one.evaluations, 29);
+  // 7 design points, then 5 iterations of 4 proposals.
+  EXPECT_EQ(one.evaluations, 27);
   EXPECT_EQ(one.iterations.size(), 6u);
   EXPECT_EQ(std::set<std::vector<double>>(xs1.begin(), xs1.end()).size(), xs1.size());
 }
@@ -138,12 +138,15 @@ TEST(BayesTest, FeasibilityModelKeepsTheSearchInsideTheConstraint) {
   ASSERT_NE(plant.best(), nullptr);
   EXPECT_TRUE(plant.best()->cost.feasible);
   EXPECT_LT(s.best_cost, 0.18 + 0.01) << s.FullReport();
-  // The proposals close in on the constraint's boundary, where the minimum is: after the design
-  // (9 points spread over the box, some far beyond it) none breaks it by much.
+  // The proposals close in on the constraint's boundary, where the minimum is: the last 20 break
+  // it by far less on average than points drawn over the box would (0.28 of a unit; 68 % of the
+  // box is beyond it).
+  double violation = 0.0;
   for (const Evaluation& e : plant.trace()) {
     if (e.index < 20) continue;
-    EXPECT_LT(e.actuators.at("a") + e.actuators.at("b") - 0.8, 0.15) << "evaluation " << e.index;
+    violation += std::max(0.0, e.actuators.at("a") + e.actuators.at("b") - 0.8) / 20;
   }
+  EXPECT_LT(violation, 0.05);
 }
 
 TEST(BayesTest, SmallLatticeIsSearchedWholeAndEndsWhenEveryPointIsMeasured) {
@@ -165,7 +168,8 @@ TEST(BayesTest, OptionsAreCheckedAndListed) {
   EXPECT_THROW(bayes.SetOptions({{"xi", "-1"}}), InvalidArgument);
   bayes.SetOptions({{"initial_points", "auto"}, {"batch", "2"}});
   EXPECT_EQ(bayes.options().batch, 2);
-  EXPECT_EQ(bayes.InitialPoints(4), 9);
+  EXPECT_EQ(bayes.InitialPoints(4), 7);
+  EXPECT_EQ(bayes.InitialPoints(1), 3);
   bayes.SetOptions({{"initial_points", "5"}});
   EXPECT_EQ(bayes.InitialPoints(4), 5);
   EXPECT_THAT(ControllerRegistry::Instance().Names(), ::testing::Contains("bayes"));

@@ -194,14 +194,24 @@ bool GaussianProcess::Fit(const FitBounds& bounds, int restarts, std::uint64_t s
 
   struct Context {
     const GaussianProcess* gp;
-  } context{this};
+    const FitBounds* bounds;
+    int d;
+  } context{this, &bounds, d};
   auto objective = [](const std::vector<double>& v, std::vector<double>& grad, void* data) {
     const auto* c = static_cast<const Context*>(data);
     std::vector<double> g;
-    const double value = c->gp->LogMarginalLikelihood(Unpack(v), grad.empty() ? nullptr : &g);
+    double value = c->gp->LogMarginalLikelihood(Unpack(v), grad.empty() ? nullptr : &g);
     if (!std::isfinite(value)) {
       if (!grad.empty()) std::fill(grad.begin(), grad.end(), 0.0);
       return 1e300;
+    }
+    if (c->bounds->length_prior_sd > 0.0) {
+      const double mu = std::log(c->bounds->length_prior_median);
+      const double var = c->bounds->length_prior_sd * c->bounds->length_prior_sd;
+      for (int i = 0; i < c->d; ++i) {
+        value -= 0.5 * (v[i] - mu) * (v[i] - mu) / var;
+        if (!g.empty()) g[i] -= (v[i] - mu) / var;
+      }
     }
     // NLopt minimises: the negative log likelihood.
     for (std::size_t i = 0; i < grad.size(); ++i) grad[i] = -g[i];

@@ -31,6 +31,12 @@ struct FitBounds {
   double min_length = 0.01, max_length = 20.0;
   double min_signal = 0.05, max_signal = 20.0;
   double min_noise = 1e-6, max_noise = 0.5;
+  // A log-normal prior on each length scale, ln l ~ N(ln length_prior_median, length_prior_sd^2),
+  // added to the likelihood (a maximum a posteriori fit): with a handful of points the
+  // likelihood alone often prefers a length far below the points' spacing (every point its own
+  // spike) or far above the box (a flat model). length_prior_sd <= 0: no prior.
+  double length_prior_median = 0.5;
+  double length_prior_sd = 0.0;
 };
 
 class GaussianProcess {
@@ -44,8 +50,9 @@ class GaussianProcess {
   bool SetHyperparameters(const Hyperparameters& h);
   const Hyperparameters& hyperparameters() const { return h_; }
 
-  // Maximum marginal likelihood: L-BFGS (NLopt LD_LBFGS) from the current hyperparameters and
-  // from `restarts` random starts drawn with `seed`, within `bounds`. Keeps the best; false when
+  // Maximum marginal likelihood (times the length scales' prior, if `bounds` sets one): L-BFGS
+  // (NLopt LD_LBFGS) from the current hyperparameters and from `restarts` random starts drawn
+  // with `seed`, within `bounds`. Keeps the best; false when
   // no start gave a finite likelihood (the hyperparameters are then unchanged).
   bool Fit(const FitBounds& bounds, int restarts, std::uint64_t seed, int max_evaluations = 60);
 

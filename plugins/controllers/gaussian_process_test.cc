@@ -86,6 +86,25 @@ TEST(GaussianProcessTest, FitRaisesTheLikelihoodAndFindsTheIrrelevantAxis) {
   EXPECT_EQ(again.hyperparameters().log_length, h.log_length);
 }
 
+TEST(GaussianProcessTest, LengthPriorPullsSparseFitsTowardsItsMedian) {
+  // Four points: the likelihood alone can put a length scale anywhere.
+  const std::vector<std::vector<double>> x = {{0.1, 0.2}, {0.8, 0.3}, {0.4, 0.9}, {0.6, 0.6}};
+  const std::vector<double> y = {1.0, -0.5, 0.3, 2.0};
+  GaussianProcess free_fit, map_fit;
+  free_fit.SetData(x, y);
+  map_fit.SetData(x, y);
+  ASSERT_TRUE(free_fit.Fit(FitBounds{}, 2, 3));
+  FitBounds with_prior;
+  with_prior.length_prior_sd = 1.0;
+  ASSERT_TRUE(map_fit.Fit(with_prior, 2, 3));
+  double free_distance = 0.0, map_distance = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    free_distance += std::abs(free_fit.hyperparameters().log_length[i] - std::log(0.5));
+    map_distance += std::abs(map_fit.hyperparameters().log_length[i] - std::log(0.5));
+  }
+  EXPECT_LT(map_distance, free_distance);
+}
+
 TEST(GaussianProcessTest, ExpectedImprovement) {
   EXPECT_NEAR(ExpectedImprovement(0.0, 1.0, 0.0), 1.0 / std::sqrt(2.0 * M_PI), 1e-12);
   EXPECT_DOUBLE_EQ(ExpectedImprovement(1.0, 0.0, 3.0), 2.0);

@@ -39,7 +39,8 @@ struct WarmStart {
 WarmStart ReadWarmStart(const std::filesystem::path& file, const std::string& matcher,
                         const std::vector<Actuator>& actuators, int max_points);
 
-// How many points a warm start keeps by default: 2n + 1 for n actuators (bayes's initial design).
+// How many points a warm start keeps by default: 2n + 1 for n actuators (more than bayes's
+// initial design, so that a model starts with more than it would measure itself).
 int DefaultWarmStartPoints(int actuators);
 
 // Measures the start point and the warm points in one batch (within the budget) and sets
