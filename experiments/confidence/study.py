@@ -3,6 +3,7 @@
 objectives, for BM and SGBM, judged by ground truth on scenes the model was not trained on.
 
 Usage: experiments/confidence/study.py [--out DIR] [--family bm|sgbm ...] [--quick] [--no-tune]
+                                        [--controller NAME]
 
 1. Grid. Per scene and family, one `stereoloop sweep` over a grid of the family's actuators
    records every metric (GT-free, the confidence's predictions, GT) at every point; the
@@ -129,13 +130,17 @@ def match(scene, family, params, out):
     return {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in values.items()}
 
 
+CONTROLLER = ""  # --controller: replaces the preset's controller in the closed loops.
+
+
 def tune(scene, family, out):
     path = os.path.join(out, "result.json")
     if not os.path.exists(path):
         budget = FAMILIES[family].get("budget")
         run([BIN, "tune"] + scene_args(scene, family) +
             ["--preset", FAMILIES[family]["preset"], "--seed", "1", "--no-plot", "--out", out] +
-            (["--budget", str(budget)] if budget else []))
+            (["--budget", str(budget)] if budget else []) +
+            (["--controller", CONTROLLER] if CONTROLLER else []))
     with open(path) as f:
         return json.load(f)
 
@@ -202,7 +207,8 @@ def study_family(family, scenes, out, quick, do_tune):
             p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
             r["picks"][label] = p
         if do_tune:
-            t = tune(scene, family, os.path.join(out, family, "tune", scene))
+            t = tune(scene, family, os.path.join(out, family, "tune" + (
+                "-" + CONTROLLER.replace(":", "_") if CONTROLLER else ""), scene))
             best = t.get("metrics", {})
             p = {k: best.get(k, math.nan) for k in GT_KEYS}
             p = {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in p.items()}
@@ -243,7 +249,8 @@ def report(family, res, lines):
     first = next(iter(fam["baselines"]))
     labels = list(next(iter(res.values()))["picks"])
     if "tune" in next(iter(res.values())):
-        labels.append(f"tune --preset {fam['preset']}" + (f" --budget {fam['budget']}" if fam.get("budget") else ""))
+        labels.append(f"tune --preset {fam['preset']}" + (f" --budget {fam['budget']}" if fam.get("budget") else "") +
+                      (f" --controller {CONTROLLER}" if CONTROLLER else ""))
     lines.append(f"| objective (grid pick) | test: dominates {first} | test: mean gt-bad-2 | "
                  "test: mean gt-err-2 | test: mean gt-density |")
     lines.append("|---|---|---|---|---|")
@@ -269,7 +276,12 @@ def main():
     ap.add_argument("--family", action="append", choices=sorted(FAMILIES))
     ap.add_argument("--quick", action="store_true", help="three scenes and coarse grids")
     ap.add_argument("--no-tune", action="store_true")
+    ap.add_argument("--controller", default="",
+                    help="run the closed loops with this controller instead of the preset's "
+                         "(e.g. bayes); the grids are shared")
     args = ap.parse_args()
+    global CONTROLLER
+    CONTROLLER = args.controller
     scenes = ["teddy", "cones", "Rocks1"] if args.quick else list(SCENES)
     lines = ["## Study 6: the learned confidence and the expected-error objective\n",
              f"Split (experiments/confidence/scenes.py, fixed before any result): training "

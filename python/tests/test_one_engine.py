@@ -162,3 +162,21 @@ def test_plant_measures_what_tune_measures():
         plant.evaluate(dict(plant.start, preFilterCap=20))
     with pytest.raises(Exception, match="no value for actuator"):
         plant.evaluate({"blockSize": 9})
+
+
+def test_tune_warm_start_from_a_list_of_points(tmp_path):
+    scene = stereoloop.load_scene("synthetic:width=160,height=120")
+    points = [{"uniquenessRatio": 3, "textureThreshold": 4}, {"uniquenessRatio": 30, "textureThreshold": 0}]
+    (tmp_path / "points.json").write_text(json.dumps(points))
+    common = dict(parameters={"numDisparities": 32}, objective="density", controller="bayes",
+                  actuators=["uniquenessRatio=0:40", "textureThreshold=0:20"], budget=8)
+    result = stereoloop.tune(scene, "opencv-bm", warm_start=str(tmp_path / "points.json"), **common)
+    assert result["warm_start"]["kind"] == "points"
+    assert [p["uniquenessRatio"] for p in result["warm_start"]["points"]] == [3, 30]
+    # The start first, then the warm points, then the controller's own.
+    first = [e["actuators"] for e in result["trace"][:3]]
+    assert first[1] == points[0] and first[2] == points[1]
+    assert result["evaluations"] == 8
+    (tmp_path / "other.json").write_text(json.dumps([{"uniquenessRatio": 3}]))
+    with pytest.raises(Exception, match="no value for 'textureThreshold'"):
+        stereoloop.tune(scene, "opencv-bm", warm_start=str(tmp_path / "other.json"), **common)
