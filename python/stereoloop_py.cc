@@ -303,6 +303,16 @@ std::vector<Actuator> ActuatorsFrom(const py::object& actuators, const Parameter
   return out;
 }
 
+// Python's actuators ({name: (lo, hi) or None} or ['name=lo:hi']) as the box texts of a LoopSpec.
+std::vector<std::string> BoxTexts(const py::object& actuators, const ParameterSpec& spec) {
+  std::vector<std::string> out;
+  for (const auto& a : ActuatorsFrom(actuators, spec)) {
+    const Parameter& p = spec.Get(a.name);
+    out.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
+  }
+  return out;
+}
+
 // A JSON value of the engine (result files, summaries) as Python objects.
 py::object FromJson(const experiments::Json& json) {
   return py::module_::import("json").attr("loads")(json.dump());
@@ -338,12 +348,7 @@ py::dict Tune(const py::object& scene, const std::string& matcher_name, const py
   }
   LoopSpec& loop = tune.loop;
   loop.preset = preset_name;
-  if (!actuators.is_none()) {
-    for (const auto& a : ActuatorsFrom(actuators, spec)) {
-      const Parameter& p = spec.Get(a.name);
-      loop.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
-    }
-  }
+  if (!actuators.is_none()) loop.actuators = BoxTexts(actuators, spec);
   loop.objective = objective_text;
   loop.constraints = constraints;
   loop.controller = controller_name;
@@ -396,12 +401,7 @@ class PyPlant {
     loop.matcher = matcher_name;
     loop.parameters = ParametersFromDict(spec, parameters);
     loop.preset = preset_name;
-    if (!actuators.is_none()) {
-      for (const auto& a : ActuatorsFrom(actuators, spec)) {
-        const Parameter& p = spec.Get(a.name);
-        loop.actuators.push_back(a.name + "=" + p.Format(a.lo) + ":" + p.Format(a.hi));
-      }
-    }
+    if (!actuators.is_none()) loop.actuators = BoxTexts(actuators, spec);
     loop.objective = objective_text;
     loop.constraints = constraints;
     loop.budget.max_evaluations = std::numeric_limits<int>::max();

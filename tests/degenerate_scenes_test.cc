@@ -348,7 +348,7 @@ TEST(DegenerateSceneCliTest, MatchReportsEveryMetricAsANumberOrAReason) {
 }
 
 TEST(DegenerateSceneCliTest, TuneDefaultAndP8LoopsEndWithFiniteCosts) {
-  // The default loop (bm-expected-error: NLopt on the learned confidence's expected errors) and the
+  // The default loop (bm-expected-error: bayes on the learned confidence's expected errors) and the
   // paper's loop (es on p8-entropy, voxel-count constraint).
   const std::vector<std::pair<std::string, std::string>> loops = {
       {"default", ""}, {"p8-voxels", "--preset p8-voxels"}};

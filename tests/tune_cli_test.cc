@@ -293,7 +293,7 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     EXPECT_THAT(r.output, HasSubstr("preset:     bm-expected-error (recommended for"));
     const auto j = ReadJson(out / "result.json");
-    EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX") << matcher;
+    EXPECT_EQ(j["controller"], "bayes") << matcher;
     EXPECT_EQ(j["objective"], "predicted-bad-2");
     // The constraint relative to the start, resolved from its measurement before the search.
     ASSERT_EQ(j["constraints"].size(), 1u);
@@ -341,7 +341,7 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
            "--budget 4 --no-plot", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   j = ReadJson(out / "result.json");
-  EXPECT_EQ(j["controller"], "nlopt:LN_SBPLX");
+  EXPECT_EQ(j["controller"], "bayes");
   EXPECT_EQ(j["start_actuators"]["P2"], 800);
 }
 

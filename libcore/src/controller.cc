@@ -1,6 +1,7 @@
 #include "stereoloop/controller.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "stereoloop/controller_options.h"
 #include "stereoloop/error.h"
@@ -17,6 +18,23 @@ std::vector<double> Controller::Start(const Plant&, const std::vector<double>&) 
 std::vector<double> Controller::Step(double) {
   throw InvalidArgument("this controller has no online mode; use one that supports "
                         "frame-by-frame adaptation (es)");
+}
+
+bool ResolveStart(const Plant& plant, const MinimizeOptions& options, std::vector<double>* x0,
+                  std::string* why) {
+  *x0 = options.x0.empty() ? plant.DefaultPoint() : options.x0;
+  if (static_cast<int>(x0->size()) != plant.dimension()) {
+    *why = "x0 has " + std::to_string(x0->size()) + " coordinates; the plant has " +
+           std::to_string(plant.dimension()) + " actuators";
+    return false;
+  }
+  for (double v : *x0) {
+    if (!std::isfinite(v)) {
+      *why = "x0 is not finite";
+      return false;
+    }
+  }
+  return true;
 }
 
 Summary RunController(Controller& controller, Plant& plant, const MinimizeOptions& options) {

@@ -162,7 +162,7 @@ TEST(BuildLoopTest, TheRecommendedPresetFixesItsParameters) {
   Preset preset;
   Loop loop = BuildLoop(BmSpec(), LoopMode::kOffline, pair, &preset);
   EXPECT_EQ(preset.name, "bm-expected-error");
-  EXPECT_EQ(loop.controller_name, "nlopt:LN_SBPLX");
+  EXPECT_EQ(loop.controller_name, "bayes");
   EXPECT_EQ(loop.actuators.size(), 4u);
   EXPECT_EQ(loop.plant->ToParameters(loop.plant->DefaultPoint()).at("speckleRange"), 4);
 }

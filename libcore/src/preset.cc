@@ -26,30 +26,32 @@ std::vector<Preset> BuiltInPresets() {
        {"speckleRange=4"},
        {}},
       {"bm-expected-error",
-       "Study 6's loop for block matching (docs/results.md): nlopt:LN_SBPLX on "
-       "uniquenessRatio 0..50, blockSize 7..35, textureThreshold 0..20 and speckleWindowSize "
-       "0..200 (speckleRange 4), minimising the learned confidence's predicted-bad-2 subject to "
-       "predicted-err-2 no higher than at the start",
+       "Study 6's loop for block matching (docs/results.md): bayes (Study 8's most "
+       "sample-efficient controller) on uniquenessRatio 0..50, blockSize 7..35, "
+       "textureThreshold 0..20 and speckleWindowSize 0..200 (speckleRange 4), minimising the "
+       "learned confidence's predicted-bad-2 subject to predicted-err-2 no higher than at the "
+       "start",
        {"uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
         "speckleWindowSize=0:200"},
        "predicted-bad-2",
        {"predicted-err-2<=start"},
-       "nlopt:LN_SBPLX",
+       "bayes",
        {},
        {"speckleRange=4"},
        {"opencv-bm", "fast-bm"}},
       {"sgbm-expected-error",
-       "Study 6's loop for semi-global matching: nlopt:LN_SBPLX from OpenCV's sample parameters "
+       "Study 6's loop for semi-global matching: bayes from OpenCV's sample parameters "
        "(samples/cpp/stereo_match.cpp) on blockSize 3..15, P1 50..1000, P2 400..4000, "
        "uniquenessRatio 0..30, speckleWindowSize 0..200, speckleRange 1..4, disp12MaxDiff 0..5 "
        "and preFilterCap 5..63, minimising predicted-bad-2 subject to predicted-err-2 no higher "
-       "than at the start (not tune's default for SGBM: Study 6 found it no better)",
+       "than at the start (not tune's default for SGBM: on Study 6's test scenes it dominates "
+       "OpenCV's sample on 7 of 9 and raises the outliers on KITTI)",
        {"blockSize=3:15", "P1=50:1000", "P2=400:4000", "uniquenessRatio=0:30",
         "speckleWindowSize=0:200", "speckleRange=1:4", "disp12MaxDiff=0:5",
         "preFilterCap=5:63"},
        "predicted-bad-2",
        {"predicted-err-2<=start"},
-       "nlopt:LN_SBPLX",
+       "bayes",
        {},
        {"blockSize=5", "P1=200", "P2=800", "uniquenessRatio=10", "speckleWindowSize=100",
         "speckleRange=2", "disp12MaxDiff=1", "preFilterCap=63", "mode=0"},

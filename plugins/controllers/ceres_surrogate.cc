@@ -448,15 +448,8 @@ Summary CeresSurrogate::Minimize(Plant& plant, const MinimizeOptions& options) {
   const int n = plant.dimension();
   std::string why;
   if (!IsValid(plant, &why)) return finish(TerminationType::kFailure, why);
-  std::vector<double> x0 = options.x0.empty() ? plant.DefaultPoint() : options.x0;
-  if (static_cast<int>(x0.size()) != n) {
-    return finish(TerminationType::kFailure, "x0 has " + std::to_string(x0.size()) +
-                                                 " coordinates; the plant has " +
-                                                 std::to_string(n) + " actuators");
-  }
-  for (double v : x0) {
-    if (!std::isfinite(v)) return finish(TerminationType::kFailure, "x0 is not finite");
-  }
+  std::vector<double> x0;
+  if (!ResolveStart(plant, options, &x0, &why)) return finish(TerminationType::kFailure, why);
 
   std::vector<double> step(n);
   for (int i = 0; i < n; ++i) step[i] = plant.LatticeStep(i);

@@ -456,16 +456,9 @@ Summary NloptController::Minimize(Plant& plant, const MinimizeOptions& options) 
   std::string why;
   if (!IsValid(plant, &why)) return finish(TerminationType::kFailure, why);
   const int n = plant.dimension();
-  std::vector<double> x = options.x0.empty() ? plant.DefaultPoint() : options.x0;
-  if (static_cast<int>(x.size()) != n) {
-    return finish(TerminationType::kFailure, "x0 has " + std::to_string(x.size()) +
-                                                 " coordinates; the plant has " +
-                                                 std::to_string(n) + " actuators");
-  }
-  for (double& v : x) {
-    if (!std::isfinite(v)) return finish(TerminationType::kFailure, "x0 is not finite");
-    v = std::clamp(v, 0.0, 1.0);  // NLopt refuses a start outside the bounds.
-  }
+  std::vector<double> x;
+  if (!ResolveStart(plant, options, &x, &why)) return finish(TerminationType::kFailure, why);
+  for (double& v : x) v = std::clamp(v, 0.0, 1.0);  // NLopt refuses a start outside the bounds.
 
   // Steps and tolerances per axis, from the lattice.
   std::vector<double> steps(n), xtol_abs(n);

@@ -40,7 +40,7 @@ def test_tune_with_no_loop_arguments_is_the_cli_tune(tmp_path):
     from_python = stereoloop.tune(stereoloop.load_scene(str(teddy)), "opencv-bm",
                                   parameters={"numDisparities": 80})
     # The recommended preset of opencv-bm, as the CLI chose it.
-    assert from_python["controller"] == from_cli["controller"] == "nlopt:LN_SBPLX"
+    assert from_python["controller"] == from_cli["controller"] == "bayes"
     assert from_python["objective_source"] == "preset bm-expected-error"
     assert from_python["best"] == from_cli["best"]
     assert from_python["cost"] == from_cli["cost"]

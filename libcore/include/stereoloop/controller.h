@@ -72,6 +72,12 @@ class ControllerWithOptions : public Controller {
   Options options_;
 };
 
+// The start a Minimize uses: options.x0, or the plant's DefaultPoint() when it is empty. False,
+// with why ("x0 has 3 coordinates; the plant has 2 actuators", "x0 is not finite"), for a start
+// the plant cannot take; controllers then return a FAILURE summary with that message.
+bool ResolveStart(const Plant& plant, const MinimizeOptions& options, std::vector<double>* x0,
+                  std::string* why);
+
 // controller.Minimize(plant, options) with Summary::measuring_seconds (the plant's measuring time
 // during the call) and Summary::controller_seconds (the rest of its wall time) filled in. Every
 // face runs its controllers through it.
