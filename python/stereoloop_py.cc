@@ -435,10 +435,13 @@ class PyPlant {
     for (const auto& a : plant.actuators()) {
       if (!set.count(a.name)) throw InvalidArgument("evaluate: no value for actuator '" + a.name + "'");
     }
-    for (const auto& [k, v] : set) {
+    for (const auto& entry : set) {
+      const std::string& name = entry.first;
       const bool actuator = std::any_of(plant.actuators().begin(), plant.actuators().end(),
-                                        [&](const Actuator& a) { return a.name == k; });
-      if (!actuator) throw InvalidArgument("evaluate: '" + k + "' is not an actuator of this plant");
+                                        [&](const Actuator& a) { return a.name == name; });
+      if (!actuator) {
+        throw InvalidArgument("evaluate: '" + name + "' is not an actuator of this plant");
+      }
     }
     Evaluation e;
     {

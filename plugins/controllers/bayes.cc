@@ -225,7 +225,8 @@ class Search {
       fitted_size_ = static_cast<double>(xs.size());
     }
     UpdateFeasibilityModel();
-    if (!std::isfinite(best_)) best_ = *std::min_element(ys.begin(), ys.end());
+    any_feasible_ = std::isfinite(best_);
+    if (!any_feasible_) best_ = *std::min_element(ys.begin(), ys.end());
 
     std::vector<std::vector<double>> out;
     std::set<std::vector<double>> taken;
@@ -313,7 +314,7 @@ class Search {
       feasibility_.Predict(x, &fm, &fv);
       const double pof = gp::NormalCdf(fm / std::sqrt(fv + 1e-2));
       // With no feasible point yet, seek feasibility itself.
-      value = std::isfinite(best_) ? value * pof : pof;
+      value = any_feasible_ ? value * pof : pof;
     }
     return value;
   }
@@ -432,6 +433,7 @@ class Search {
   std::map<std::vector<double>, Observation> observations_;
   gp::GaussianProcess cost_, feasibility_;
   bool use_feasibility_ = false;
+  bool any_feasible_ = false;  // A measured point kept every constraint.
   double fitted_size_ = 0.0;  // Model points at the last hyperparameter fit.
   double best_ = 0.0;         // Lowest feasible cost (or lowest cost) measured.
 };
