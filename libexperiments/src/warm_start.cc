@@ -129,6 +129,25 @@ WarmStart FromCsv(const fs::path& file, const std::string& matcher,
     columns.push_back(c);
   }
   CheckNoOtherActuator(file, header, matcher, actuators, "its columns include");
+  // A trace.csv does not name its matcher; the result.json tune writes beside it does.
+  const fs::path beside = file.parent_path() / "result.json";
+  std::error_code ignored;
+  if (file.filename() == "trace.csv" && fs::is_regular_file(beside, ignored)) {
+    try {
+      const Json result = Json::parse(ReadText(beside));
+      if (result.is_object()) {
+        const std::string written_for = result.value("matcher", std::string());
+        if (!written_for.empty() && written_for != matcher) {
+          throw InvalidArgument("--warm-start '" + file.string() + "': its run (" +
+                                beside.string() + ") tuned matcher '" + written_for +
+                                "', but this run tunes '" + matcher +
+                                "'; warm-start from a run of the same matcher");
+        }
+      }
+    } catch (const Json::parse_error&) {
+      // Not tune's result file: the trace is judged by its columns alone.
+    }
+  }
   const int cost_column = column("cost");
   WarmStart warm;
   warm.file = file;

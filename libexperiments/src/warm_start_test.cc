@@ -72,6 +72,19 @@ TEST(WarmStartTest, TraceGivesItsLowestCostPointsOnce) {
   }
 }
 
+TEST(WarmStartTest, TraceBesideAResultOfAnotherMatcherIsRefused) {
+  const fs::path dir = testing::MakeTempDir("warm-trace-matcher");
+  const fs::path f = Write(dir, "trace.csv", "index,uniquenessRatio,blockSize,cost\n0,5,9,0.1\n");
+  Write(dir, "result.json", R"({"matcher": "opencv-sgbm", "cost": 0.1})");
+  try {
+    ReadWarmStart(f, "opencv-bm", BmActuators(), 3);
+    FAIL() << "a trace of another matcher";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("tuned matcher 'opencv-sgbm', but this run tunes 'opencv-bm'"));
+  }
+  EXPECT_EQ(ReadWarmStart(f, "opencv-sgbm", BmActuators(), 3).points.size(), 1u);
+}
+
 TEST(WarmStartTest, JsonListsAndTheirMatcher) {
   const fs::path dir = testing::MakeTempDir("warm-json");
   const WarmStart w = ReadWarmStart(
