@@ -2,6 +2,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
@@ -92,6 +94,50 @@ TEST(TrackCliTest, SequenceFolderOneRowPerFrame) {
   EXPECT_THAT(track.header, Not(Contains(std::string("gt-bad-2"))));
   EXPECT_FALSE(fs::exists(out / "track.png"));
   EXPECT_EQ(ReadJson(out / "result.json")["source"]["sequence"], dir.string());
+}
+
+// A sequence whose size changes restarts the adaptation there; a frame that does not load is an
+// error naming it, or with --skip-bad-frames left out and reported.
+TEST(TrackCliTest, SizeChangesRestartAndBadFramesAreNamedOrSkipped) {
+  const fs::path dir = MakeTempDir("track-seq-sizes");
+  const StereoPair small = LoadScene("synthetic:width=160,height=120");
+  const StereoPair large = LoadScene("synthetic:width=192,height=144");
+  const std::vector<std::pair<std::string, const StereoPair*>> frames = {
+      {"f0", &small}, {"f1", &small}, {"f2", &large}, {"f3", &large}};
+  for (const auto& [name, pair] : frames) {
+    fs::create_directories(dir / name);
+    cv::imwrite((dir / name / "viewL.png").string(), pair->left);
+    cv::imwrite((dir / name / "viewR.png").string(), pair->right);
+  }
+  const std::string flags = "--sequence " + Quote(dir) + " " + kBm + " --horopter-px 9:16 --no-plot";
+  const CommandResult r = Track(flags, dir / "out");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("note: frame 2 ('"));
+  EXPECT_THAT(r.output, HasSubstr("192x144, the frame before it 160x120: the adaptation restarts"));
+  const auto result = ReadJson(dir / "out" / "result.json");
+  EXPECT_EQ(result["restarts"], nlohmann::json::array({2}));
+  EXPECT_EQ(ReadCsvTable(dir / "out" / "track.csv").rows.size(), 4u);
+
+  // A frame with an unreadable right view.
+  fs::create_directories(dir / "f4");
+  cv::imwrite((dir / "f4" / "viewL.png").string(), large.left);
+  std::ofstream(dir / "f4" / "viewR.png") << "not a PNG";
+  const CommandResult bad = Track(flags, dir / "out-bad");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_THAT(bad.output, HasSubstr("frame 'f4'"));
+  EXPECT_FALSE(fs::exists(dir / "out-bad" / "result.json"));
+  const CommandResult skip = Track(flags + " --skip-bad-frames", dir / "out-skip");
+  ASSERT_EQ(skip.exit_code, 0) << skip.output;
+  EXPECT_THAT(skip.output, HasSubstr("--skip-bad-frames: frame 'f4' left out"));
+  const auto skipped = ReadJson(dir / "out-skip" / "result.json")["skipped_frames"];
+  ASSERT_EQ(skipped.size(), 1u);
+  EXPECT_EQ(skipped[0]["frame"], "f4");
+  EXPECT_EQ(ReadJson(dir / "out-skip" / "result.json")["frames"], 4);
+  // The flag needs a folder.
+  const CommandResult no_folder =
+      Track(std::string(kScene) + " " + kBm + " --schedule frames=2 --skip-bad-frames", dir / "x");
+  EXPECT_EQ(no_folder.exit_code, 2) << no_folder.output;
+  EXPECT_THAT(no_folder.output, HasSubstr("--skip-bad-frames goes with --sequence"));
 }
 
 TEST(TrackCliTest, OfflineControllerIsRefused) {

@@ -29,6 +29,9 @@ int RunTrack(int argc, char** argv) {
                  "unchanged frames)");
   app.add_option("--sequence", options.sequence,
                  "Folder of pairs, one subfolder per frame (instead of --scene)");
+  app.add_flag("--skip-bad-frames", options.skip_bad_frames,
+               "Leave out, and report, the --sequence frames that do not load (an image missing "
+               "or unreadable, views of two sizes) instead of stopping with an error");
   app.add_option("--out", options.out, "Output folder (created)");
   app.add_flag("--no-plot", no_plot, "Do not draw track.png");
   ParseArguments(app, argc, argv);

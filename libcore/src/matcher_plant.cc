@@ -105,9 +105,11 @@ void MatcherPlant::CheckStartPoint() const {
 }
 
 void MatcherPlant::SetFrame(const StereoPair& pair, int frame) {
-  if (pair.size() != pair_->size()) {
+  if (pair.size() != pair_->size() && options_.roi.area() > 0) {
+    // The ROI was given in the first frame's pixels.
     throw InvalidArgument("frame " + std::to_string(frame) + " of scene '" + pair.name +
-                          "' has another size than the first frame");
+                          "' has another size than the frame before it, and a ROI is set in "
+                          "that frame's pixels");
   }
   pair_ = &pair;
   BeginFrame(frame);

@@ -223,7 +223,8 @@ StereoPair ApplySchedule(const StereoPair& base, const PhotometricSchedule& sche
   return out;
 }
 
-std::vector<StereoPair> LoadSequenceFolder(const fs::path& dir, const SceneRequest& request) {
+std::vector<StereoPair> LoadSequenceFolder(const fs::path& dir, const SceneRequest& request,
+                                           std::vector<SkippedFrame>* bad) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) {
     throw IoError("sequence folder '" + dir.string() + "' " +
@@ -251,7 +252,6 @@ std::vector<StereoPair> LoadSequenceFolder(const fs::path& dir, const SceneReque
   };
   std::vector<StereoPair> frames;
   std::vector<std::string> skipped;
-  std::string first_frame;
   for (const auto& folder : subfolders) {
     const std::string frame = folder.filename().string();
     if (!in_known_layout(folder)) {
@@ -261,18 +261,23 @@ std::vector<StereoPair> LoadSequenceFolder(const fs::path& dir, const SceneReque
     try {
       frames.push_back(LoadScene(folder.string(), request));
     } catch (const IoError& e) {
-      throw IoError("sequence '" + dir.string() + "', frame '" + frame + "': " + e.what());
+      if (bad == nullptr) {
+        throw IoError("sequence '" + dir.string() + "', frame '" + frame + "': " + e.what() +
+                      " (--skip-bad-frames leaves such frames out)");
+      }
+      bad->push_back({frame, e.what()});
     } catch (const InvalidArgument& e) {
-      throw InvalidArgument("sequence '" + dir.string() + "', frame '" + frame + "': " + e.what());
+      if (bad == nullptr) {
+        throw InvalidArgument("sequence '" + dir.string() + "', frame '" + frame + "': " +
+                              e.what() + " (--skip-bad-frames leaves such frames out)");
+      }
+      bad->push_back({frame, e.what()});
     }
-    if (first_frame.empty()) first_frame = frame;
-    if (frames.back().size() != frames.front().size()) {
-      const cv::Size a = frames.back().size(), b = frames.front().size();
-      throw IoError("sequence '" + dir.string() + "': frame '" + frame + "' is " +
-                    std::to_string(a.width) + "x" + std::to_string(a.height) +
-                    " but the first frame ('" + first_frame + "') is " + std::to_string(b.width) +
-                    "x" + std::to_string(b.height) + "; every frame must have the same size");
-    }
+  }
+  if (frames.empty() && bad != nullptr && !bad->empty()) {
+    throw IoError("sequence folder '" + dir.string() + "': none of its " +
+                  std::to_string(bad->size()) + " frames loads; the first, '" + bad->front().frame +
+                  "': " + bad->front().reason);
   }
   if (frames.empty()) {
     constexpr std::size_t kListed = 10;  // Enough to recognise the folder; the rest are counted.

@@ -304,31 +304,54 @@ TEST(LoadSequenceFolderTest, LoadsEverySubfolderInNameOrder) {
   fs::remove_all(dir);
 }
 
-TEST(LoadSequenceFolderTest, FramesOfAnotherSizeAreNamed) {
+TEST(LoadSequenceFolderTest, FramesMayDifferInSize) {
+  // A sequence across two cameras or crops: the frames load, each at its own size (track
+  // restarts its adaptation where the size changes).
   const fs::path dir = stereoloop::testing::MakeTempDir("sequence-sizes");
   fs::create_directory_symlink(Middlebury("teddy"), dir / "a-teddy");
   fs::create_directory_symlink(Middlebury("tsukuba"), dir / "b-tsukuba");
-  try {
-    LoadSequenceFolder(dir);
-    ADD_FAILURE() << "frames of different sizes were accepted";
-  } catch (const IoError& e) {
-    EXPECT_THAT(std::string(e.what()),
-                AllOf(HasSubstr("'b-tsukuba' is 384x288"), HasSubstr("'a-teddy') is 450x375")));
-  }
+  const auto frames = LoadSequenceFolder(dir);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].size(), cv::Size(450, 375));
+  EXPECT_EQ(frames[1].size(), cv::Size(384, 288));
   fs::remove_all(dir);
 }
 
-TEST(LoadSequenceFolderTest, ABrokenFrameIsAnErrorNotASkip) {
+TEST(LoadSequenceFolderTest, ABrokenFrameIsAnErrorOrWithTheListASkip) {
   const fs::path dir = stereoloop::testing::MakeTempDir("sequence-broken");
   fs::create_directory_symlink(Middlebury("teddy"), dir / "a-teddy");
   fs::create_directory(dir / "b-broken");
   fs::create_symlink(Middlebury("teddy") / "imL.png", dir / "b-broken" / "imL.png");
   std::ofstream(dir / "b-broken" / "imR.png") << "not a PNG";
+  // Views of two sizes: not a usable frame either.
+  fs::create_directory(dir / "c-sizes");
+  fs::create_symlink(Middlebury("teddy") / "imL.png", dir / "c-sizes" / "imL.png");
+  fs::create_symlink(Middlebury("tsukuba") / "imR.png", dir / "c-sizes" / "imR.png");
+  fs::create_directory_symlink(Middlebury("cones"), dir / "d-cones");
   try {
     LoadSequenceFolder(dir);
     ADD_FAILURE() << "a frame with an unreadable image was accepted";
   } catch (const IoError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("frame 'b-broken'"));
+    EXPECT_THAT(std::string(e.what()), AllOf(HasSubstr("frame 'b-broken'"),
+                                             HasSubstr("--skip-bad-frames")));
+  }
+  std::vector<SkippedFrame> skipped;
+  const auto frames = LoadSequenceFolder(dir, {}, &skipped);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_THAT(frames[1].name, HasSubstr("cones"));
+  ASSERT_EQ(skipped.size(), 2u);
+  EXPECT_EQ(skipped[0].frame, "b-broken");
+  EXPECT_EQ(skipped[1].frame, "c-sizes");
+  EXPECT_FALSE(skipped[1].reason.empty());
+  // Every frame bad: an error naming the first, even when skipping.
+  fs::remove(dir / "a-teddy");
+  fs::remove(dir / "d-cones");
+  skipped.clear();
+  try {
+    LoadSequenceFolder(dir, {}, &skipped);
+    ADD_FAILURE() << "a folder of bad frames was accepted";
+  } catch (const IoError& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("none of its 2 frames loads; the first, 'b-broken'"));
   }
   fs::remove_all(dir);
 }

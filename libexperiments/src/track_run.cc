@@ -71,6 +71,7 @@ int DegenerateFrames(const std::vector<FrameResult>& frames, bool fixed) {
 // The frames, the scene of the first, the matcher and the loop, and the open-loop plant.
 struct TrackPlan {
   std::vector<StereoPair> frames;
+  std::vector<SkippedFrame> skipped;  // Frames of the folder left out (--skip-bad-frames).
   std::string scene_name;  // The base scene, or the sequence folder.
   Json source;
   bool every_frame_has_gt = true;
@@ -78,13 +79,19 @@ struct TrackPlan {
   ConfiguredMatcher configured;
   Loop loop;
   std::unique_ptr<MatcherPlant> fixed_plant;
+  std::vector<int> resets;  // Frames at which the size changed and the adaptation restarted.
 };
 
 void LoadFrames(const TrackOptions& options, TrackPlan* plan) {
   if (!options.sequence.empty()) {
     SceneRequest scene_request;
     scene_request.gt_scale = options.scene.gt_scale;
-    plan->frames = LoadSequenceFolder(options.sequence, scene_request);
+    plan->frames = LoadSequenceFolder(options.sequence, scene_request,
+                                      options.skip_bad_frames ? &plan->skipped : nullptr);
+    for (const SkippedFrame& f : plan->skipped) {
+      std::cerr << "note: --skip-bad-frames: frame '" << f.frame << "' left out: " << f.reason
+                << "\n";
+    }
     for (const auto& note : plan->frames.front().notes) {
       std::cerr << "note: frame 0: " << note << "\n";
     }
@@ -207,8 +214,19 @@ std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
   try {
     std::vector<double> x = plan.loop.controller->Start(plant, x0);
     for (int t = 0; t < frame_count; ++t) {
-      plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
-      fixed_plant.SetFrame(plan.frames[static_cast<std::size_t>(t)], t);
+      const StereoPair& frame = plan.frames[static_cast<std::size_t>(t)];
+      if (t > 0 && frame.size() != plan.frames[static_cast<std::size_t>(t - 1)].size()) {
+        // What the controller learnt was on images of another size (another camera or crop):
+        // it starts over from the start point.
+        const cv::Size was = plan.frames[static_cast<std::size_t>(t - 1)].size();
+        std::cerr << "note: frame " << t << " ('" << frame.name << "') is " << frame.size().width
+                  << "x" << frame.size().height << ", the frame before it " << was.width << "x"
+                  << was.height << ": the adaptation restarts from the start point\n";
+        plan.resets.push_back(t);
+        x = plan.loop.controller->Start(plant, x0);
+      }
+      plant.SetFrame(frame, t);
+      fixed_plant.SetFrame(frame, t);
       FrameResult r{plant.Evaluate(x), fixed_plant.Evaluate(x0)};
       if (t + 1 < frame_count) x = plan.loop.controller->Step(r.closed.cost.value);
       results.push_back(std::move(r));
@@ -295,6 +313,10 @@ Json ResultJson(const TrackPlan& plan, const std::vector<FrameResult>& results,
   const Evaluation& last = results.back().closed;
   Json result = LoopJson(loop, spec);
   result["frames"] = static_cast<int>(plan.frames.size());
+  Json skipped = Json::array();
+  for (const SkippedFrame& f : plan.skipped) skipped.push_back({{"frame", f.frame}, {"reason", f.reason}});
+  result["skipped_frames"] = skipped;
+  result["restarts"] = plan.resets;
   result["source"] = plan.source;
   result["scene"] = plan.scene_name;
   result["image_size"] = {plan.first.pair.size().width, plan.first.pair.size().height};
@@ -348,6 +370,8 @@ bool TrackOptions::IsValid(std::string* error) const {
   std::string why;
   if (!sequence.empty() && scene.HasSource()) {
     why = "give either --sequence DIR or --scene SPEC (with an optional --schedule), not both";
+  } else if (skip_bad_frames && sequence.empty()) {
+    why = "--skip-bad-frames goes with --sequence DIR (a --scene's frames are made, not read)";
   } else if (!sequence.empty() && !schedule.empty()) {
     why = "--schedule goes with --scene; a --sequence folder brings its own frames";
   } else if (scene.IsValid(&why, /*source_required=*/sequence.empty()) && matcher.IsValid(&why) &&

@@ -73,8 +73,10 @@ class MatcherPlant : public Plant {
   // Names measured at each evaluation: the objective's, then the extra ones.
   const std::vector<std::string>& metric_names() const { return metric_names_; }
 
-  // Sequences: replace the pair by the next frame (same size, must outlive the plant) and clear
-  // the memo (Plant::BeginFrame).
+  // Sequences: replace the pair by the next frame (it must outlive the plant) and clear the memo
+  // (Plant::BeginFrame). A frame of another size is accepted unless a ROI is set (InvalidArgument:
+  // the ROI is in the earlier frame's pixels); parameters that break a rule with the new size
+  // measure as failures.
   void SetFrame(const StereoPair& pair, int frame);
 
  protected:

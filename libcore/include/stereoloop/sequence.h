@@ -41,11 +41,20 @@ struct PhotometricSchedule {
 // Throws InvalidArgument for an invalid schedule or t outside [0, frames).
 StereoPair ApplySchedule(const StereoPair& base, const PhotometricSchedule& schedule, int t);
 
+// A frame of a sequence folder that did not load, and why.
+struct SkippedFrame {
+  std::string frame;   // The subfolder's name.
+  std::string reason;  // The loader's message (a missing or unreadable image, views of two sizes).
+};
+
 // A folder of pairs: every subfolder (sorted by name) is one frame, loaded with LoadScene
-// (`request` carries GT scale etc.). Subfolders in no known dataset layout are skipped; one in a
-// layout that fails to load is an error naming the frame. Throws IoError when the folder is
-// missing or has no loadable subfolder, or when frames differ in size, naming the offending frame.
+// (`request` carries GT scale etc.). Subfolders in no known dataset layout are not frames. One
+// in a layout that fails to load (an image missing or unreadable, left and right of different
+// sizes) is an error naming the frame, or, when `skipped` is given, left out and listed there.
+// Frames may differ in size from each other (the consumer decides: `track` restarts its
+// adaptation). Throws IoError when the folder is missing or has no loadable subfolder.
 std::vector<StereoPair> LoadSequenceFolder(const std::filesystem::path& dir,
-                                           const SceneRequest& request = {});
+                                           const SceneRequest& request = {},
+                                           std::vector<SkippedFrame>* skipped = nullptr);
 
 }  // namespace stereoloop

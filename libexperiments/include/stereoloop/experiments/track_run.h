@@ -21,8 +21,12 @@ struct TrackOptions {
   // --schedule TEXT: the photometric schedule that makes a sequence of the --scene pair
   // ("frames=30,exposure=1:0.4,..."); empty = PhotometricSchedule's defaults (30 unchanged frames).
   std::string schedule;
-  // --sequence DIR: a folder of pairs, one subfolder per frame (instead of --scene).
+  // --sequence DIR: a folder of pairs, one subfolder per frame (instead of --scene). Frames may
+  // differ in size: a frame of another size than the one before restarts the adaptation.
   std::string sequence;
+  // --skip-bad-frames: a frame of --sequence that does not load (an image missing or unreadable,
+  // views of two sizes) is left out and reported instead of being an error.
+  bool skip_bad_frames = false;
   // --out DIR: output folder, created if missing; nothing is written outside it.
   std::string out;
 
