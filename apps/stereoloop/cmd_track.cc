@@ -25,8 +25,8 @@ int RunTrack(int argc, char** argv) {
   AddLoopFlags(&app, &options.loop, LoopMode::kOnline);
   app.add_option("--schedule", options.schedule,
                  "Photometric schedule over the --scene pair, e.g. "
-                 "frames=30,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,noise=2 (default: 30 "
-                 "unchanged frames)");
+                 "frames=30,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,noise=2,blur=0:1.5 "
+                 "(default: 30 unchanged frames)");
   app.add_option("--sequence", options.sequence,
                  "Folder of pairs, one subfolder per frame (instead of --scene)");
   app.add_flag("--skip-bad-frames", options.skip_bad_frames,

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "stereoloop/error.h"
 #include "stereoloop/registry.h"
@@ -20,6 +21,9 @@ namespace fs = std::filesystem;
 namespace stereoloop {
 
 namespace {
+
+// The largest blur a schedule takes [px]: beyond it every textured scene is flat.
+constexpr double kMaxBlur = 50.0;
 
 // All of `text` as a number of type T (finite for doubles); false otherwise.
 template <class T>
@@ -65,6 +69,14 @@ std::uint64_t Mix(std::uint64_t z) {
 
 // gain * 255 * (I/255)^gamma + noise, clamped to 0..255. Gain and gamma go through one 256-entry
 // table; with noise the table is float so the noise is added before the single rounding.
+// Gaussian blur of `sigma` px (kernel +-3 sigma, edges replicated); the image itself at 0.
+cv::Mat Blurred(const cv::Mat& image, double sigma) {
+  if (sigma <= 0.0) return image;
+  cv::Mat out;
+  cv::GaussianBlur(image, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  return out;
+}
+
 cv::Mat Render(const cv::Mat& image, double gain, double gamma, double noise_sigma, cv::RNG* rng) {
   cv::Mat lut(1, 256, CV_32F);
   for (int i = 0; i < 256; ++i) {
@@ -109,6 +121,10 @@ bool PhotometricSchedule::IsValid(std::string* error) const {
   if (!std::isfinite(noise_sigma) || noise_sigma < 0.0) {
     return fail("noise_sigma = " + FormatScheduleNumber(noise_sigma) + "; must be >= 0 grey levels");
   }
+  if (!(blur_start >= 0.0 && blur_end >= 0.0 && blur_start <= kMaxBlur && blur_end <= kMaxBlur)) {
+    return fail("blur = " + FormatRange(blur_start, blur_end) + "; must be 0.." +
+                FormatScheduleNumber(kMaxBlur) + " px");
+  }
   return true;
 }
 
@@ -123,6 +139,7 @@ PhotometricSchedule PhotometricSchedule::Parse(const std::string& text) {
        "step=20:1.5)"},
       {"gamma", "G, a number > 0 (e.g. gamma=1.2)"},
       {"noise", "SIGMA, Gaussian noise in grey levels >= 0 (e.g. noise=2)"},
+      {"blur", "START:END or one sigma, Gaussian blur in px, 0..50 (e.g. blur=0:1.5)"},
       {"seed", "N, an unsigned integer (e.g. seed=3)"},
   };
   PhotometricSchedule s;
@@ -169,6 +186,9 @@ PhotometricSchedule PhotometricSchedule::Parse(const std::string& text) {
       ok = ParseAll(value, &s.gamma) && Positive(s.gamma);
     } else if (key == "noise") {
       ok = ParseAll(value, &s.noise_sigma) && s.noise_sigma >= 0.0;
+    } else if (key == "blur") {
+      ok = ParsePair(value, true, &s.blur_start, &s.blur_end) && s.blur_start >= 0.0 &&
+           s.blur_end >= 0.0 && s.blur_start <= kMaxBlur && s.blur_end <= kMaxBlur;
     } else if (key == "seed") {
       ok = ParseAll(value, &s.seed);
     }
@@ -190,7 +210,7 @@ std::string PhotometricSchedule::ToString() const {
          ",mismatch=" + FormatRange(mismatch_start, mismatch_end) +
          ",step=" + std::to_string(gain_step_frame) + ":" + FormatScheduleNumber(gain_step) +
          ",gamma=" + FormatScheduleNumber(gamma) + ",noise=" + FormatScheduleNumber(noise_sigma) +
-         ",seed=" + std::to_string(seed);
+         ",blur=" + FormatRange(blur_start, blur_end) + ",seed=" + std::to_string(seed);
 }
 
 StereoPair ApplySchedule(const StereoPair& base, const PhotometricSchedule& schedule, int t) {
@@ -218,8 +238,10 @@ StereoPair ApplySchedule(const StereoPair& base, const PhotometricSchedule& sche
       Mix((static_cast<std::uint64_t>(schedule.seed) << 32) ^ static_cast<std::uint32_t>(t)));
   StereoPair out = base;  // Camera, ground truth, hints and notes are kept.
   out.name = base.name + "#" + std::to_string(t);
-  out.left = Render(base.left, gain_left, schedule.gamma, schedule.noise_sigma, &rng);
-  out.right = Render(base.right, gain_left * mismatch, schedule.gamma, schedule.noise_sigma, &rng);
+  const double blur = schedule.blur_start + (schedule.blur_end - schedule.blur_start) * s;
+  out.left = Render(Blurred(base.left, blur), gain_left, schedule.gamma, schedule.noise_sigma, &rng);
+  out.right = Render(Blurred(base.right, blur), gain_left * mismatch, schedule.gamma,
+                     schedule.noise_sigma, &rng);
   return out;
 }
 

@@ -5,6 +5,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
 #include <opencv2/core.hpp>
 
 #include "stereoloop/error.h"
@@ -96,6 +98,8 @@ TEST(PhotometricScheduleTest, ToStringRoundTrips) {
   odd.gain_step = 0.7;
   odd.gamma = 2.2;
   odd.noise_sigma = 0.25;
+  odd.blur_start = 0.0;
+  odd.blur_end = 1.0 / 7.0;
   odd.seed = 4000000000u;
   for (const PhotometricSchedule& s :
        {PhotometricSchedule(), odd,
@@ -107,6 +111,8 @@ TEST(PhotometricScheduleTest, ToStringRoundTrips) {
     EXPECT_EQ(back.exposure_end, s.exposure_end);
     EXPECT_EQ(back.mismatch_start, s.mismatch_start);
     EXPECT_EQ(back.mismatch_end, s.mismatch_end);
+    EXPECT_EQ(back.blur_start, s.blur_start);
+    EXPECT_EQ(back.blur_end, s.blur_end);
     EXPECT_EQ(back.gain_step_frame, s.gain_step_frame);
     EXPECT_EQ(back.gain_step, s.gain_step);
     EXPECT_EQ(back.gamma, s.gamma);
@@ -270,6 +276,26 @@ TEST(ApplyScheduleTest, SaturatesAt255) {
   cv::minMaxLoc(noisy.left.row(0), &lo, &hi);
   EXPECT_GT(lo, 100.0);
   EXPECT_EQ(hi, 255.0);
+}
+
+TEST(ApplyScheduleTest, BlurRampsFromSharpToSoft) {
+  const StereoPair base = TexturedPair();
+  const auto s = PhotometricSchedule::Parse("frames=3,blur=0:2");
+  // Frame 0 is the base pair untouched; later frames lose high-frequency energy, both views.
+  const StereoPair f0 = ApplySchedule(base, s, 0), f1 = ApplySchedule(base, s, 1),
+                   f2 = ApplySchedule(base, s, 2);
+  EXPECT_EQ(cv::norm(f0.left, base.left, cv::NORM_INF), 0.0);
+  auto edges = [](const cv::Mat& m) {
+    cv::Mat dx;
+    cv::Sobel(m, dx, CV_32F, 1, 0);
+    return cv::norm(dx, cv::NORM_L1);
+  };
+  EXPECT_LT(edges(f1.left), edges(f0.left));
+  EXPECT_LT(edges(f2.left), edges(f1.left));
+  EXPECT_LT(edges(f2.right), edges(f0.right));
+  EXPECT_THAT(InvalidArgumentMessage([] { PhotometricSchedule::Parse("blur=-1"); }),
+              HasSubstr("expected blur=START:END or one sigma"));
+  EXPECT_THROW(PhotometricSchedule::Parse("blur=0:80"), InvalidArgument);
 }
 
 TEST(ApplyScheduleTest, RejectsFramesOutsideTheSchedule) {

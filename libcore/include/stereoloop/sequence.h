@@ -14,9 +14,10 @@ namespace stereoloop {
 
 // How the images change over the frames of a synthetic sequence. Each effect is applied to the
 // base pair's images (ground truth and camera stay), frame t = 0 .. frames-1, s = t / (frames-1):
-//   left  = clamp(gain_L(t) * 255 * (I/255)^gamma + noise),
-//   right = clamp(gain_R(t) * 255 * (I/255)^gamma + noise), with
-//   gain_L(t) = exposure(t) * step(t),  gain_R(t) = gain_L(t) * mismatch(t).
+//   left  = clamp(gain_L(t) * 255 * (B_t(I)/255)^gamma + noise),
+//   right = clamp(gain_R(t) * 255 * (B_t(I)/255)^gamma + noise), with
+//   gain_L(t) = exposure(t) * step(t),  gain_R(t) = gain_L(t) * mismatch(t),
+// B_t a Gaussian blur of sigma blur(t) px (defocus, before the sensor's gain and noise; none at 0).
 struct PhotometricSchedule {
   int frames = 30;                   // >= 1.
   double exposure_start = 1.0;       // Exposure ramp: gain from start to end, linear in s (> 0).
@@ -27,12 +28,15 @@ struct PhotometricSchedule {
   double mismatch_end = 1.0;
   double gamma = 1.0;                // > 0, applied to normalised intensities.
   double noise_sigma = 0.0;          // Gaussian noise [grey levels], >= 0, fresh per frame.
+  double blur_start = 0.0;           // Gaussian blur sigma [px], >= 0, linear in s; 0 = none.
+  double blur_end = 0.0;
   unsigned seed = 1;                 // Noise seed.
 
   bool IsValid(std::string* error) const;
-  // "frames=40,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,gamma=1,noise=2,seed=3"; unknown keys or
-  // bad values throw InvalidArgument naming the key, the value and the allowed form. An empty
-  // text gives the defaults; exposure and mismatch also take one value (constant).
+  // "frames=40,exposure=1:0.4,mismatch=1:1.3,step=20:1.5,gamma=1,noise=2,blur=0:1.5,seed=3";
+  // unknown keys or bad values throw InvalidArgument naming the key, the value and the allowed
+  // form. An empty text gives the defaults; exposure, mismatch and blur also take one value
+  // (constant).
   static PhotometricSchedule Parse(const std::string& text);
   std::string ToString() const;
 };
