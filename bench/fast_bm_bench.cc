@@ -1,6 +1,7 @@
 // fast-bm against opencv-bm (cv::StereoBM, OpenCV 4.6) on the same images in one run:
 //   OpenCvBm       one full compute through the opencv-bm plugin;
 //   FastBmFull     one full compute of fast-bm with emptied caches (all three stages);
+//   FastBmFullBaselineSimd  the same on the 128-bit search loops (CPUs with AVX2 only);
 //   FastBmStage3   one compute after a uniquenessRatio change (stage 3 only);
 //   FastBmSweepU   101 computes, uniquenessRatio 0..100, from emptied caches;
 //   FastBmSweep2D  808 computes, uniquenessRatio 0..100 x 8 textureThreshold values;
@@ -229,6 +230,26 @@ void Register(const BenchScene& s, int threads) {
                                })
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
+  // The same on the 128-bit loops (STEREOLOOP_SIMD=baseline), where the CPU has AVX2: the
+  // AVX2 search's gain in the same run.
+  if (SupportedSimdLevel() == SimdLevel::kAvx2) {
+    benchmark::RegisterBenchmark(("FastBmFullBaselineSimd" + suffix).c_str(),
+                                 [&s, threads, base](benchmark::State& st) {
+                                   const StereoPair& pair = Pair(s);
+                                   matchers::FastBm m;
+                                   const SimdLevel before = ActiveSimdLevel();
+                                   SetSimdLevel(SimdLevel::kBaseline);
+                                   WithThreads(threads, [&] {
+                                     for (auto _ : st) {
+                                       EmptyCaches(&m);
+                                       benchmark::DoNotOptimize(m.Compute(pair, base));
+                                     }
+                                   });
+                                   SetSimdLevel(before);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   benchmark::RegisterBenchmark(("FastBmStage3" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {
                                  const StereoPair& pair = Pair(s);

@@ -45,7 +45,20 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   scenes/synthetic_render.cc
   scenes/synthetic_scene.cc)
 
+# fast-bm's AVX2 loops (matchers/fast_bm_search_avx2.h): x86-64 only, chosen at run time
+# (stereoloop/simd.h); their own translation unit, outside unity batches, as libcore's kernels.
+stereoloop_listed_sources(STEREOLOOP_PLUGIN_AVX2_SOURCES matchers/fast_bm_search_avx2.cc)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  list(APPEND STEREOLOOP_PLUGIN_SOURCES ${STEREOLOOP_PLUGIN_AVX2_SOURCES})
+  set(STEREOLOOP_PLUGINS_HAVE_AVX2 ON)
+endif()
+set_source_files_properties(${STEREOLOOP_PLUGIN_AVX2_SOURCES}
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+
 add_library(stereoloop_builtins STATIC ${STEREOLOOP_PLUGIN_SOURCES})
+if(STEREOLOOP_PLUGINS_HAVE_AVX2)
+  target_compile_definitions(stereoloop_builtins PRIVATE STEREOLOOP_HAVE_AVX2_KERNELS)
+endif()
 target_include_directories(stereoloop_builtins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stereoloop_builtins
   PUBLIC stereoloop::core

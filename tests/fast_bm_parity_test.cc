@@ -15,6 +15,7 @@
 #include "matchers/fast_bm.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/registry.h"
+#include "stereoloop/simd.h"
 #include "stereoloop/scene.h"
 #include "test_util.h"
 
@@ -137,10 +138,36 @@ ParameterSet DrawParameters(const ParameterSpec& spec, cv::Size image, std::mt19
   }
 }
 
+// Every SIMD level this machine has (stereoloop/simd.h): fast-bm's search has a 128-bit and an
+// AVX2 path, and both must give cv::StereoBM's maps. Each test makes its own matchers, so no
+// stage cache carries a map from one level to the other.
+class FastBmParity : public ::testing::TestWithParam<SimdLevel> {
+ protected:
+  void SetUp() override {
+    previous_ = ActiveSimdLevel();
+    ASSERT_EQ(SetSimdLevel(GetParam()), GetParam());
+  }
+  void TearDown() override { SetSimdLevel(previous_); }
+
+ private:
+  SimdLevel previous_ = SimdLevel::kBaseline;
+};
+
+std::vector<SimdLevel> SupportedLevels() {
+  std::vector<SimdLevel> levels = {SimdLevel::kBaseline};
+  if (SupportedSimdLevel() == SimdLevel::kAvx2) levels.push_back(SimdLevel::kAvx2);
+  return levels;
+}
+
+INSTANTIATE_TEST_SUITE_P(Simd, FastBmParity, ::testing::ValuesIn(SupportedLevels()),
+                         [](const ::testing::TestParamInfo<SimdLevel>& info) {
+                           return std::string(SimdLevelName(info.param));
+                         });
+
 // Even-numbered vectors are drawn from the whole domain; odd-numbered ones from the box where
 // OpenCV runs its 16-bit kernel (blockSize <= 21, preFilterCap <= 31), which uniform draws over
 // the whole domain would visit only once in ~40 draws although it holds the usual settings.
-TEST(FastBmParity, RandomParameterMatrixOnRealAndSyntheticPairs) {
+TEST_P(FastBmParity, RandomParameterMatrixOnRealAndSyntheticPairs) {
   constexpr int kVectors = 200;
   const auto& scenes = Scenes();
   std::mt19937 rng(20261213);
@@ -184,7 +211,7 @@ int LargestBlock(const ParameterSpec& spec, const StereoPair& pair, ParameterSet
 // The corners of the domain and the settings with a special path in BM, on pairs of even and
 // odd widths and heights. The decision-only corners run after one another on one fast-bm, so
 // they also exercise the stage caches.
-TEST(FastBmParity, CornersOfTheDomain) {
+TEST_P(FastBmParity, CornersOfTheDomain) {
   const std::vector<ParameterSet> corners = {
       {},
       {{"blockSize", 5}},

@@ -12,6 +12,11 @@
 #include <type_traits>
 #include <vector>
 
+#include "stereoloop/simd.h"
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+#include "matchers/fast_bm_search_avx2.h"
+#endif
+
 namespace stereoloop::matchers::fast_bm {
 namespace {
 
@@ -74,7 +79,10 @@ inline void BestAndSecond16(uint16_t* sad, const uint16_t* add, const uint16_t* 
 // The inner loops run over the disparities, contiguous in memory and a multiple of 16 long, with
 // no dependence between iterations: GCC vectorises them (SSE2 at the default -O3 of Release;
 // checked with -fopt-info-vec). Unsigned 8-bit max/min/sub gives |a - b| without widening.
-template <typename T>
+//
+// kAvx2: the two innermost loops of the 16-bit path (the row move's column update and the
+// per-pixel scan) from fast_bm_search_avx2.cc, in 256-bit vectors; the rest is shared.
+template <typename T, bool kAvx2>
 void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, const BmGeometry& g,
                 int y_begin, int y_end, bool right_view, SearchResult* out) {
   const int nd = p.num_disparities, half = g.half, w = g.width;
@@ -118,7 +126,11 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       const uchar* __restrict ra = ra_row + rcol[i];
       const uchar* __restrict rs = rs_row + rcol[i];
       T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
-      if constexpr (std::is_same_v<T, uint16_t>) {
+      if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+        avx2::MoveColumn16(v, la, ra, ls, rs, nd);
+#endif
+      } else if constexpr (std::is_same_v<T, uint16_t>) {
         const cv::v_uint8x16 vla = cv::v_setall_u8(la), vls = cv::v_setall_u8(ls);
         for (int d = 0; d < nd; d += 16) {
           cv::v_uint16x8 a0, a1, s0, s1;
@@ -166,7 +178,11 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       T m;
       int mind;
       T s2;
-      if constexpr (std::is_same_v<T, uint16_t>) {
+      if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+        avx2::BestAndSecond16(sad, add, sub, nd, &m, &mind, &s2);
+#endif
+      } else if constexpr (std::is_same_v<T, uint16_t>) {
         BestAndSecond16(sad, add, sub, nd, &m, &mind, &s2);
       } else {
         if (add != nullptr) {
@@ -311,15 +327,24 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
                                 4 * threads);
   const bool shorts =
       static_cast<long>(p.block_size) * p.block_size * 2 * p.prefilter_cap < (1L << 16);
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+  const bool avx2 = ActiveSimdLevel() == SimdLevel::kAvx2;
+#else
+  const bool avx2 = false;
+#endif
   tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
     for (int b = r.begin(); b < r.end(); ++b) {
       const int y0 = g.rows_y0 + static_cast<int>(static_cast<long>(rows) * b / bands);
       const int y1 = g.rows_y0 + static_cast<int>(static_cast<long>(rows) * (b + 1) / bands);
       if (y0 >= y1) continue;
-      if (shorts) {
-        SearchBand<uint16_t>(left, right, p, g, y0, y1, right_view, &out);
+      if (shorts && avx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+        SearchBand<uint16_t, true>(left, right, p, g, y0, y1, right_view, &out);
+#endif
+      } else if (shorts) {
+        SearchBand<uint16_t, false>(left, right, p, g, y0, y1, right_view, &out);
       } else {
-        SearchBand<int32_t>(left, right, p, g, y0, y1, right_view, &out);
+        SearchBand<int32_t, false>(left, right, p, g, y0, y1, right_view, &out);
       }
     }
   });

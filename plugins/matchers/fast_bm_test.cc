@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -16,6 +17,7 @@
 #include "stereoloop/observation.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/scene.h"
+#include "stereoloop/simd.h"
 
 namespace stereoloop::matchers {
 namespace {
@@ -263,6 +265,55 @@ TEST(FastBm, RightViewFromTheCostsIsTheMirroredSearchsWinner) {
   }
   EXPECT_GT(compared, static_cast<long>(value.total() / 3));
   EXPECT_EQ(agree, compared);
+}
+
+// fast-bm's AVX2 search loops give the 128-bit loops' maps bit for bit: the disparity, its
+// validity, and every cost map (best SAD, margin, curvature, the right view from the costs), on
+// ranges of one and of several 32-disparity vectors and an odd image size.
+TEST(FastBm, EverySimdLevelGivesTheSameMapsBitForBit) {
+  if (SupportedSimdLevel() != SimdLevel::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+  const SimdLevel previous = ActiveSimdLevel();
+  const StereoPair odd = LoadScene("synthetic:width=203,height=151,seed=5");
+  for (const ParameterSet& p :
+       {ParameterSet{{"numDisparities", 16}, {"blockSize", 9}},
+        ParameterSet{{"numDisparities", 48}, {"blockSize", 15}, {"uniquenessRatio", 0}},
+        ParameterSet{{"numDisparities", 64}, {"blockSize", 21}, {"minDisparity", -8}}}) {
+    Disparity maps[2];
+    for (int level = 0; level < 2; ++level) {
+      SetSimdLevel(level == 0 ? SimdLevel::kBaseline : SimdLevel::kAvx2);
+      FastBm m;  // A fresh cache: no map carried over from the other level.
+      m.SetCostRightView(true);
+      maps[level] = m.Compute(odd, p);
+    }
+    SetSimdLevel(previous);
+    const Disparity& a = maps[0];
+    const Disparity& b = maps[1];
+    auto same = [](const cv::Mat& x, const cv::Mat& y) {
+      if (x.size() != y.size() || x.type() != y.type()) return false;
+      // NaN-aware (the right view has NaN where no pixel reaches it): compare the bytes.
+      for (int r = 0; r < x.rows; ++r) {
+        if (std::memcmp(x.ptr(r), y.ptr(r), x.cols * x.elemSize()) != 0) return false;
+      }
+      return true;
+    };
+    EXPECT_TRUE(same(a.value, b.value)) << p.at("numDisparities");
+    EXPECT_TRUE(same(a.valid, b.valid));
+    EXPECT_TRUE(same(a.uniqueness_margin, b.uniqueness_margin));
+    // The integer cost maps are meaningful where the pixel is valid (outside the searched region
+    // they are not written): compared there.
+    auto same_where_valid = [&](const cv::Mat& x, const cv::Mat& y) {
+      for (int r = 0; r < x.rows; ++r) {
+        for (int c = 0; c < x.cols; ++c) {
+          if (a.valid.at<uchar>(r, c) && x.at<int>(r, c) != y.at<int>(r, c)) return false;
+        }
+      }
+      return true;
+    };
+    EXPECT_TRUE(same_where_valid(a.best_cost, b.best_cost));
+    EXPECT_TRUE(same_where_valid(a.cost_curvature, b.cost_curvature));
+    EXPECT_TRUE(same(a.cost_right_disparity, b.cost_right_disparity));
+    EXPECT_GT(cv::countNonZero(a.valid), static_cast<int>(a.valid.total() / 4));
+  }
 }
 
 }  // namespace

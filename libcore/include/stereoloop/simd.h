@@ -1,4 +1,5 @@
-// Which instruction set stereoloop's own SIMD kernels use (the confidence feature pass; see
+// Which instruction set stereoloop's own SIMD kernels use (the confidence feature pass and
+// fast-bm's search loops; see
 // docs/performance.md). By default the best the CPU and the build offer; the environment
 // variable STEREOLOOP_SIMD=baseline (or avx2) caps it, and SetSimdLevel() sets it for tests and
 // benchmarks. Every level gives the same results bit for bit.
