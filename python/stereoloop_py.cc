@@ -564,7 +564,7 @@ py::dict FrameDict(const AdaptiveMatcher& m, const AdaptiveFrame& f) {
   return py::dict("frame"_a = f.frame, "disparity"_a = FloatArray(f.disparity.value),
                   "parameters"_a = ParametersDict(spec_matcher->Spec(), f.parameters),
                   "metrics"_a = metrics, "cost"_a = f.cost, "adapted"_a = f.adapted,
-                  "skipped"_a = f.skipped, "matcher_ms"_a = f.matcher_ms,
+                  "skipped"_a = f.skipped, "note"_a = f.note, "matcher_ms"_a = f.matcher_ms,
                   "adaptation_ms"_a = f.adaptation_ms, "total_ms"_a = f.total_ms);
 }
 

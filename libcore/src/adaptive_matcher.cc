@@ -165,11 +165,12 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
                           std::to_string(l.cols) + "x" + std::to_string(l.rows) + " vs " +
                           std::to_string(r.cols) + "x" + std::to_string(r.rows) + ")");
   }
+  std::string restart_note;
   if (!size_.empty() && l.size() != size_) {
-    throw InvalidArgument("AdaptiveMatcher: the frame size changed from " +
-                          std::to_string(size_.width) + "x" + std::to_string(size_.height) +
-                          " to " + std::to_string(l.cols) + "x" + std::to_string(l.rows) +
-                          "; call Reset() first");
+    restart_note = "the frame size changed from " + std::to_string(size_.width) + "x" +
+                   std::to_string(size_.height) + " to " + std::to_string(l.cols) + "x" +
+                   std::to_string(l.rows) + ": the adaptation restarted from the start point";
+    Start();  // As Reset(): what was learnt on the other images does not carry over.
   }
   pair_.left = l;
   pair_.right = r;
@@ -188,6 +189,7 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   f.cost = std::numeric_limits<double>::quiet_NaN();
   f.adapted = false;
   f.skipped.clear();
+  f.note = restart_note;
   f.parameters = current_;
   bool rule_broken = false;
   Disparity disparity;

@@ -169,8 +169,12 @@ TEST_F(AdaptiveMatcherTest, BadInputAndConfigAreErrorsWithTheReason) {
   adaptive.Compute(pair_->left, pair_->right);
   cv::Mat small_l = pair_->left(cv::Rect(0, 0, 120, 100)).clone();
   cv::Mat small_r = pair_->right(cv::Rect(0, 0, 120, 100)).clone();
-  EXPECT_THAT([&] { adaptive.Compute(small_l, small_r); },
-              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("Reset()")));
+  // Another size restarts the adaptation, and the frame says so; the next one of that size not.
+  const AdaptiveFrame& first_small = adaptive.Compute(small_l, small_r);
+  EXPECT_THAT(first_small.note, HasSubstr("from 160x120 to 120x100: the adaptation restarted"));
+  EXPECT_EQ(first_small.frame, 0);
+  EXPECT_EQ(adaptive.Stats().frames, 1);
+  EXPECT_TRUE(adaptive.Compute(small_l, small_r).note.empty());
   adaptive.Reset();
   EXPECT_NO_THROW(adaptive.Compute(small_l, small_r));
 

@@ -65,6 +65,10 @@ struct AdaptiveFrame {
   double cost = 0.0;
   bool adapted = false;       // The controller took a step after this frame.
   std::string skipped;        // Why the measurement/step was skipped; empty otherwise.
+  // Set on a frame whose size differs from the frame before it: what the controller had learnt
+  // was on other images (another camera or crop), so the adaptation restarted from the start
+  // point, as Reset() does (counters cleared), before this frame ran. Empty otherwise.
+  std::string note;
   double matcher_ms = 0.0;    // Matcher run (grey conversion included) [ms].
   double adaptation_ms = 0.0; // Metrics, objective and controller step [ms].
   double total_ms = 0.0;      // The whole Compute() call [ms].
@@ -96,8 +100,9 @@ class AdaptiveMatcher {
   AdaptiveMatcher& operator=(const AdaptiveMatcher&) = delete;
 
   // One rectified pair, CV_8UC1 grey or CV_8UC3 BGR (converted to grey), same size for both.
-  // Throws InvalidArgument for empty images, another type, sizes that differ or change between
-  // frames (Reset() first), or parameters the image size does not allow.
+  // A pair of another size than the frame before restarts the adaptation (AdaptiveFrame::note
+  // says so). Throws InvalidArgument for empty images, another type, left and right of
+  // different sizes, or parameters the image size does not allow.
   const AdaptiveFrame& Compute(const cv::Mat& left, const cv::Mat& right);
 
   // Back to the configured start point: controller restarted, frame count and stats cleared.
