@@ -204,6 +204,9 @@ std::vector<LoopCase> Loops() {
       {"sweep", {{"step", "25,10"}}, "p8-entropy", {}},
       {"ceres-surrogate", {}, recommended, {}},
       {"ceres-surrogate", {}, "p8-entropy", {"voxel-count>=100"}},
+      // tune's default controller: its models leave degenerate points out.
+      {"bayes", {}, recommended, {}},
+      {"bayes", {}, "p8-entropy", {"voxel-count>=100"}},
   };
   return loops;
 }
