@@ -34,30 +34,19 @@ import os
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-DATA = os.environ.get("STEREOLOOP_DATA", os.path.join(ROOT, "..", "shared", "data"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "confidence"))
+# Every shared scene with its folder and numDisparities (the confidence study's table).
+from scenes import DATA, ROOT, SCENES  # noqa: E402
+
 BUILD = os.environ.get("BUILD_DIR", os.path.join(ROOT, "build"))
 sys.path.insert(0, os.path.join(BUILD, "python"))
 
-# name -> (folder under DATA, numDisparities covering the GT range (data README)).
-SCENES = {
-    "teddy": ("middlebury2001_2003/teddy", 64),
-    "cones": ("middlebury2001_2003/cones", 64),
-    "Aloe": ("middlebury2006/Aloe", 80),
-    "Cloth3": ("middlebury2006/Cloth3", 64),
-    "Baby1": ("middlebury2006/Baby1", 48),
-    "Rocks1": ("middlebury2006/Rocks1", 64),
-}
+STUDY_SCENES = ["teddy", "cones", "Aloe", "Cloth3", "Baby1", "Rocks1"]
 # Scenes for choosing bayes's defaults (--scenes tuning), none of them a study scene, so that the
 # study judges defaults that were not fitted to it.
-TUNING_SCENES = {
-    "tsukuba": ("middlebury2001_2003/tsukuba", 16),
-    "venus": ("middlebury2001_2003/venus", 32),
-    "Bowling1": ("middlebury2006/Bowling1", 80),
-    "Lampshade1": ("middlebury2006/Lampshade1", 80),
-    "Monopoly": ("middlebury2006/Monopoly", 64),
-    "Flowerpots": ("middlebury2006/Flowerpots", 64),
-}
+TUNING_SCENES = ["tsukuba", "venus", "Bowling1", "Lampshade1", "Monopoly", "Flowerpots"]
+
 FAMILIES = {
     "bm": {"matcher": "opencv-bm", "preset": "bm-expected-error", "actuators": None,
            "parameters": {}},
@@ -350,10 +339,8 @@ def main():
     except ImportError:
         sys.exit("experiments/peers/run.py needs Optuna: scripts/setup peers (Debian's python3-optuna)")
     families = args.family or sorted(FAMILIES)
-    if args.scenes == "tuning":
-        SCENES.clear()
-        SCENES.update(TUNING_SCENES)
-    scenes = ["teddy", "Rocks1"] if args.quick else list(SCENES)
+    scenes = (["teddy", "Rocks1"] if args.quick else
+              TUNING_SCENES if args.scenes == "tuning" else STUDY_SCENES)
     seeds = list(range(1, (2 if args.quick else args.seeds) + 1))
     budget = args.budget or (25 if args.quick else 100)
     global BUDGETS
