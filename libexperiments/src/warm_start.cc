@@ -61,11 +61,10 @@ void CheckActuatorSet(const fs::path& file, const std::set<std::string>& theirs,
 // written for another actuator set: its values of the shared actuators belong with values of that
 // one, which this run holds fixed elsewhere.
 void CheckNoOtherActuator(const fs::path& file, const std::vector<std::string>& keys,
-                          const std::string& matcher, const std::vector<Actuator>& actuators,
+                          const ParameterSpec& spec, const std::vector<Actuator>& actuators,
                           const std::string& where) {
-  const std::unique_ptr<Matcher> m = MatcherRegistry::Instance().Create(matcher);
   for (const std::string& key : keys) {
-    if (m->Spec().Find(key) == nullptr) continue;
+    if (spec.Find(key) == nullptr) continue;
     const bool ours = std::any_of(actuators.begin(), actuators.end(),
                                   [&](const Actuator& a) { return a.name == key; });
     if (!ours) {
@@ -104,7 +103,7 @@ ParameterSet PointFromJson(const fs::path& file, const Json& object,
   return point;
 }
 
-WarmStart FromCsv(const fs::path& file, const std::string& matcher,
+WarmStart FromCsv(const fs::path& file, const std::string& matcher, const ParameterSpec& spec,
                   const std::vector<Actuator>& actuators, int max_points) {
   std::vector<std::vector<std::string>> rows;
   if (!ParseCsv(ReadText(file), &rows) || rows.empty()) {
@@ -128,7 +127,7 @@ WarmStart FromCsv(const fs::path& file, const std::string& matcher,
     }
     columns.push_back(c);
   }
-  CheckNoOtherActuator(file, header, matcher, actuators, "its columns include");
+  CheckNoOtherActuator(file, header, spec, actuators, "its columns include");
   // A trace.csv does not name its matcher; the result.json tune writes beside it does.
   const fs::path beside = file.parent_path() / "result.json";
   std::error_code ignored;
@@ -192,7 +191,7 @@ WarmStart FromCsv(const fs::path& file, const std::string& matcher,
   return warm;
 }
 
-WarmStart FromJson(const fs::path& file, const std::string& matcher,
+WarmStart FromJson(const fs::path& file, const std::string& matcher, const ParameterSpec& spec,
                    const std::vector<Actuator>& actuators, int max_points) {
   Json json;
   try {
@@ -231,7 +230,7 @@ WarmStart FromJson(const fs::path& file, const std::string& matcher,
     if ((*list)[k].is_object()) {
       std::vector<std::string> keys;
       for (const auto& [key, value] : (*list)[k].items()) keys.push_back(key);
-      CheckNoOtherActuator(file, keys, matcher, actuators, "point " + std::to_string(k + 1) + " sets");
+      CheckNoOtherActuator(file, keys, spec, actuators, "point " + std::to_string(k + 1) + " sets");
     }
     warm.points.push_back(
         PointFromJson(file, (*list)[k], actuators, "point " + std::to_string(k + 1)));
@@ -272,13 +271,16 @@ int DefaultWarmStartPoints(int actuators) { return 2 * actuators + 1; }
 WarmStart ReadWarmStart(const fs::path& file, const std::string& matcher,
                         const std::vector<Actuator>& actuators, int max_points) {
   if (max_points < 1) throw InvalidArgument("--warm-start: at least one point must be kept");
+  // The matcher's parameters tell a column or key of another actuator set from other data.
+  const std::unique_ptr<Matcher> prototype = MatcherRegistry::Instance().Create(matcher);
+  const ParameterSpec& spec = prototype->Spec();
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   WarmStart warm;
   if (ext == ".csv") {
-    warm = FromCsv(file, matcher, actuators, max_points);
+    warm = FromCsv(file, matcher, spec, actuators, max_points);
   } else if (ext == ".json") {
-    warm = FromJson(file, matcher, actuators, max_points);
+    warm = FromJson(file, matcher, spec, actuators, max_points);
   } else if (ext == ".yaml" || ext == ".yml") {
     warm = FromConfig(file, matcher, actuators);
   } else {

@@ -292,7 +292,10 @@ class Search {
     use_feasibility_ = any_infeasible;
     if (!use_feasibility_) return;
     if (xs.size() > static_cast<std::size_t>(options_.max_model_points)) {
-      // The nearest points to the cost model's best region matter: keep the most recent ones.
+      // Capped at max_model_points in the map's order (by coordinates, so the points with the
+      // largest first coordinates), not by recency or by nearness to the best region: a
+      // known weakness past 100 measured points, kept because Study 6's and 8's figures were
+      // measured with it.
       xs.erase(xs.begin(), xs.end() - options_.max_model_points);
       ys.erase(ys.begin(), ys.end() - options_.max_model_points);
     }
