@@ -17,6 +17,7 @@ stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
   src/image_io.cc
   src/loop.cc
   src/matcher_plant.cc
+  src/matcher.cc
   src/metric.cc
   src/metric_selection.cc
   src/objective.cc

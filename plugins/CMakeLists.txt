@@ -14,6 +14,7 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   controllers/nlopt_controller.cc
   controllers/sweep_controller.cc
   matchers/fast_bm.cc
+  matchers/fast_bm_batch.cc
   matchers/fast_bm_cache.cc
   matchers/fast_bm_decide.cc
   matchers/fast_bm_params.cc

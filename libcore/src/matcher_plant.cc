@@ -1,9 +1,13 @@
 #include "stereoloop/matcher_plant.h"
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <map>
 
 #include "stereoloop/error.h"
 #include "stereoloop/evaluation.h"
@@ -144,6 +148,11 @@ Plant::Measurement MatcherPlant::Measure(const std::vector<double>& snapped) con
     if (!options_.record_failures) throw;
     return Failed("failed", e.what());
   }
+  return MeasureMap(std::move(disparity), params);
+}
+
+Plant::Measurement MatcherPlant::MeasureMap(Disparity disparity, const ParameterSet& params) const {
+  std::unique_ptr<Matcher>& matcher = workers_->clones.local();
   if (options_.roi.area() > 0) disparity.roi = options_.roi;
   Measurement m;
   try {
@@ -161,6 +170,122 @@ Plant::Measurement MatcherPlant::Measure(const std::vector<double>& snapped) con
   const double roi = static_cast<double>(pair_->size().area());
   m.cost = objective_.Evaluate(m.metrics, roi);
   return m;
+}
+
+bool MatcherPlant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
+                                std::vector<Measurement>* out,
+                                std::vector<double>* seconds) const {
+  const std::vector<std::string> decisions = prototype_->DecisionParameters();
+  if (decisions.empty()) return false;
+  const std::size_t n = snapped.size();
+  std::vector<ParameterSet> params(n);
+  // Points by the parameters their search reads (all but the decisions). Points that break a
+  // rule of the spec are measured alone, as Measure reports them.
+  std::map<ParameterSet, std::vector<std::size_t>> groups;
+  std::vector<std::vector<std::size_t>> jobs;
+  for (std::size_t i = 0; i < n; ++i) {
+    params[i] = ToParameters(snapped[i]);
+    if (!prototype_->Spec().Validate(params[i], pair_->size(), nullptr)) {
+      jobs.push_back({i});
+      continue;
+    }
+    ParameterSet search = params[i];
+    for (const auto& name : decisions) search.erase(name);
+    groups[search].push_back(i);
+  }
+  bool shared = false;
+  for (auto& [search, members] : groups) {
+    shared = shared || members.size() >= 2;
+    jobs.push_back(std::move(members));
+  }
+  if (!shared) return false;
+  out->assign(n, Measurement());
+  seconds->assign(n, 0.0);
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    const std::vector<std::size_t>& members = jobs[j];
+    if (members.size() >= 2) {
+      MeasureGroup(members, params, snapped, out, seconds);
+      return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    (*out)[members[0]] = Measure(snapped[members[0]]);
+    (*seconds)[members[0]] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
+  return true;
+}
+
+void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
+                                const std::vector<ParameterSet>& params,
+                                const std::vector<std::vector<double>>& snapped,
+                                std::vector<Measurement>* out,
+                                std::vector<double>* seconds) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<ParameterSet> points;
+  points.reserve(members.size());
+  for (std::size_t i : members) points.push_back(params[i]);
+  bool done = false;
+  try {
+    const std::unique_ptr<DecisionBatch> batch =
+        workers_->clones.local()->DecideBatch(*pair_, points);
+    if (!MeasureMasks(*batch, members, params, out)) {
+      // Each point's map from the batch (stage 3 alone), measured as Measure does. Isolated, so
+      // that a thread waiting here does not take up another group with the same matcher clone.
+      tbb::this_task_arena::isolate([&] {
+        tbb::parallel_for(std::size_t{0}, members.size(), [&](std::size_t k) {
+          (*out)[members[k]] = MeasureMap(batch->Map(static_cast<int>(k)), params[members[k]]);
+        });
+      });
+    }
+    done = true;
+  } catch (const std::exception&) {
+    // Whatever went wrong is for the one-by-one path to report (or record) point by point.
+  }
+  if (!done) {
+    for (std::size_t i : members) (*out)[i] = Measure(snapped[i]);
+  }
+  const double each =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+      static_cast<double>(members.size());
+  for (std::size_t i : members) (*seconds)[i] = each;
+}
+
+bool MatcherPlant::MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
+                                const std::vector<ParameterSet>& params,
+                                std::vector<Measurement>* out) const {
+  if (!batch.MasksOnly()) return false;
+  Disparity values = batch.Map(0);
+  if (options_.roi.area() > 0) values.roi = options_.roi;
+  std::unique_ptr<Matcher>& matcher = workers_->clones.local();
+  const Observation observation(*pair_, std::move(values), options_.horopter,
+                                MatchSource{matcher.get(), params[members[0]],
+                                            workers_->right_clones.local().get()});
+  std::vector<MaskedSums> decomposed;
+  std::vector<std::size_t> first_term;  // Per metric: its first term in `terms`.
+  std::vector<cv::Mat> terms;
+  for (const auto& name : metric_names_) {
+    const auto metric = MetricRegistry::Instance().Create(name);
+    if (!metric->Applicable(observation, nullptr)) return false;  // Measure says why.
+    std::optional<MaskedSums> sums = metric->Decompose(observation);
+    if (!sums) return false;
+    first_term.push_back(terms.size());
+    terms.insert(terms.end(), sums->terms.begin(), sums->terms.end());
+    decomposed.push_back(std::move(*sums));
+  }
+  const ValidSums sums = batch.SumValid(observation.EvaluationRegion(), terms);
+  const double roi = static_cast<double>(pair_->size().area());
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    Measurement m;
+    for (std::size_t j = 0; j < metric_names_.size(); ++j) {
+      const auto begin = sums.sums[k].begin() + static_cast<std::ptrdiff_t>(first_term[j]);
+      const std::vector<double> own(
+          begin, begin + static_cast<std::ptrdiff_t>(decomposed[j].terms.size()));
+      m.metrics[metric_names_[j]] = decomposed[j].finish(own, sums.count[k]);
+    }
+    m.cost = objective_.Evaluate(m.metrics, roi);
+    (*out)[members[k]] = std::move(m);
+  }
+  return true;
 }
 
 }  // namespace stereoloop

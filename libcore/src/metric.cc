@@ -10,4 +10,9 @@ bool Metric::Applicable(const Observation& observation, std::string* why) const 
   return true;
 }
 
+std::optional<MaskedSums> Metric::Decompose(const Observation& observation) const {
+  (void)observation;
+  return std::nullopt;
+}
+
 }  // namespace stereoloop

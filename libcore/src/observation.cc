@@ -61,6 +61,8 @@ Observation::Observation(const StereoPair& pair, Disparity disparity,
   }
 }
 
+cv::Rect Observation::EvaluationRegion() const { return EvaluationRoi(disparity_); }
+
 const cv::Mat& Observation::ValidMask() const {
   if (!valid_mask_.empty() || disparity_.value.empty()) return valid_mask_;
   const cv::Rect roi = EvaluationRoi(disparity_);

@@ -109,14 +109,27 @@ Plant::Measurement Plant::MeasureOrReplay(const std::vector<double>& snapped,
                                           double* seconds) const {
   Measurement m;
   if (store_ != nullptr && store_->Find(frame_, snapped, &m, seconds)) return m;
+  return MeasureAndRecord(snapped, seconds);
+}
+
+Plant::Measurement Plant::MeasureAndRecord(const std::vector<double>& snapped,
+                                           double* seconds) const {
   if (stop_ != nullptr && stop_->load()) {
     throw Cancelled("the plant was asked to stop before measuring another point");
   }
   const auto t0 = std::chrono::steady_clock::now();
-  m = Measure(snapped);
+  Measurement m = Measure(snapped);
   *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (store_ != nullptr) store_->Record(frame_, snapped, m, *seconds);
   return m;
+}
+
+bool Plant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
+                         std::vector<Measurement>* out, std::vector<double>* seconds) const {
+  (void)snapped;
+  (void)out;
+  (void)seconds;
+  return false;
 }
 
 Evaluation Plant::Evaluate(const std::vector<double>& x) {
@@ -181,8 +194,42 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
   std::vector<Measurement> measured(todo.size());
   std::vector<double> seconds(todo.size(), 0.0);
   auto run = [&] {
-    tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t i) {
-      measured[i] = MeasureOrReplay(slots[static_cast<std::size_t>(todo[i])].snapped, &seconds[i]);
+    // The store's recorded points first; the others are measured together when the plant can
+    // (MeasureBatch), else one by one in parallel.
+    std::vector<char> replayed(todo.size(), 0);
+    if (store_ != nullptr) {
+      tbb::parallel_for(std::size_t{0}, todo.size(), [&](std::size_t i) {
+        replayed[i] = store_->Find(frame_, slots[static_cast<std::size_t>(todo[i])].snapped,
+                                   &measured[i], &seconds[i]);
+      });
+    }
+    std::vector<std::size_t> fresh;
+    for (std::size_t i = 0; i < todo.size(); ++i) {
+      if (!replayed[i]) fresh.push_back(i);
+    }
+    if (fresh.size() >= 2) {
+      std::vector<std::vector<double>> points;
+      points.reserve(fresh.size());
+      for (std::size_t i : fresh) points.push_back(slots[static_cast<std::size_t>(todo[i])].snapped);
+      if (stop_ != nullptr && stop_->load()) {
+        throw Cancelled("the plant was asked to stop before measuring another point");
+      }
+      std::vector<Measurement> got;
+      std::vector<double> got_seconds;
+      if (MeasureBatch(points, &got, &got_seconds)) {
+        for (std::size_t k = 0; k < fresh.size(); ++k) {
+          measured[fresh[k]] = std::move(got[k]);
+          seconds[fresh[k]] = got_seconds[k];
+          if (store_ != nullptr) {
+            store_->Record(frame_, points[k], measured[fresh[k]], seconds[fresh[k]]);
+          }
+        }
+        return;
+      }
+    }
+    tbb::parallel_for(std::size_t{0}, fresh.size(), [&](std::size_t k) {
+      const std::size_t i = fresh[k];
+      measured[i] = MeasureAndRecord(slots[static_cast<std::size_t>(todo[i])].snapped, &seconds[i]);
     });
   };
   const auto t0 = std::chrono::steady_clock::now();

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_invoke.h>
 
+#include "matchers/fast_bm_batch.h"
 #include "matchers/fast_bm_decide.h"
 #include "matchers/fast_bm_params.h"
 #include "matchers/fast_bm_prefilter.h"
@@ -44,13 +45,8 @@ FastBm::FastBm(std::shared_ptr<fast_bm::StageCache> cache) : cache_(std::move(ca
 
 const ParameterSpec& FastBm::Spec() const { return FastBmSpec(); }
 
-Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
-  const ParameterSpec& spec = Spec();
-  const ParameterSet v = spec.Complete(params);
-  CheckPairForOpenCv(kFastBmName, pair);
-  spec.CheckValid(v, pair.size());
-  const fast_bm::BmParams p = fast_bm::BmParams::From(v);
-
+std::shared_ptr<const fast_bm::SearchResult> FastBm::Search(const StereoPair& pair,
+                                                            const fast_bm::BmParams& p) {
   const auto image = static_cast<int64_t>(fast_bm::HashPair(pair.left, pair.right));
   fast_bm::OnceCache<fast_bm::PrefilteredPair>::Key key = {image,
                                                              pair.size().width,
@@ -65,18 +61,44 @@ Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
   if (computed) ++stats_.prefilter_runs;
 
   key.insert(key.end(), {p.min_disparity, p.num_disparities, p.block_size, cost_right_view_ ? 1 : 0});
-  const auto search = cache_->searches.Get(
+  auto search = cache_->searches.Get(
       key,
       [&](const fast_bm::SearchResult* spare) {
         return fast_bm::Search(prefiltered->left, prefiltered->right, p, spare, cost_right_view_);
       },
       &computed);
   if (computed) ++stats_.search_runs;
+  return search;
+}
 
-  Disparity out = fast_bm::Decide(*search, p);
+Disparity FastBm::Compute(const StereoPair& pair, const ParameterSet& params) {
+  const ParameterSpec& spec = Spec();
+  const ParameterSet v = spec.Complete(params);
+  CheckPairForOpenCv(kFastBmName, pair);
+  spec.CheckValid(v, pair.size());
+  const fast_bm::BmParams p = fast_bm::BmParams::From(v);
+  Disparity out = fast_bm::Decide(*Search(pair, p), p);
   ++stats_.decide_runs;
   ++stats_.computes;
   return out;
+}
+
+std::vector<std::string> FastBm::DecisionParameters() const {
+  return {"textureThreshold", "uniquenessRatio", "disp12MaxDiff", "speckleWindowSize",
+          "speckleRange"};
+}
+
+std::unique_ptr<DecisionBatch> FastBm::DecideBatch(const StereoPair& pair,
+                                                   const std::vector<ParameterSet>& points) {
+  CheckPairForOpenCv(kFastBmName, pair);
+  const std::vector<ParameterSet> complete = CompleteBatchPoints(*this, pair.size(), points);
+  std::vector<fast_bm::BmParams> p;
+  p.reserve(complete.size());
+  for (const auto& v : complete) p.push_back(fast_bm::BmParams::From(v));
+  auto batch = std::make_unique<fast_bm::SearchDecisionBatch>(Search(pair, p.front()), std::move(p));
+  ++stats_.batches;
+  stats_.computes += batch->size();
+  return batch;
 }
 
 std::unique_ptr<Matcher> FastBm::Clone() const {

@@ -24,7 +24,8 @@ class FastBm final : public Matcher {
     long computes = 0;        // Compute() calls that returned a map.
     long prefilter_runs = 0;  // Stage 1 computed.
     long search_runs = 0;     // Stage 2 computed.
-    long decide_runs = 0;     // Stage 3 computed.
+    long decide_runs = 0;     // Stage 3 computed (not counting batch maps).
+    long batches = 0;         // DecideBatch() calls.
   };
 
   FastBm();
@@ -33,6 +34,12 @@ class FastBm final : public Matcher {
 
   const ParameterSpec& Spec() const override;
   Disparity Compute(const StereoPair& pair, const ParameterSet& params) override;
+  // The stage-3 parameters. A batch on one search (fast_bm_batch.h) makes each map by stage 3
+  // alone, and sums per-pixel terms for all its points in one pass when none runs the
+  // left-right check or the speckle filter.
+  std::vector<std::string> DecisionParameters() const override;
+  std::unique_ptr<DecisionBatch> DecideBatch(const StereoPair& pair,
+                                             const std::vector<ParameterSet>& points) override;
   // A fresh instance sharing this one's stage cache (thread-safe), with zeroed stats.
   std::unique_ptr<Matcher> Clone() const override;
   // Every decision path shares stage 2's margin map into the Disparity.
@@ -55,6 +62,10 @@ class FastBm final : public Matcher {
   const std::shared_ptr<fast_bm::StageCache>& cache() const { return cache_; }
 
  private:
+  // Stages 1 and 2 for `p` on `pair`, from the cache or computed (counted in stats_).
+  std::shared_ptr<const fast_bm::SearchResult> Search(const StereoPair& pair,
+                                                      const fast_bm::BmParams& p);
+
   std::shared_ptr<fast_bm::StageCache> cache_;
   Stats stats_;
   bool cost_right_view_ = false;

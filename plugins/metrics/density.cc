@@ -22,6 +22,19 @@ class Density : public Metric {
     }
     return MetricValue::Of(100.0 * cv::countNonZero(observation.ValidMask()) / roi.area());
   }
+
+  // No term: the count of valid ROI pixels is the metric.
+  std::optional<MaskedSums> Decompose(const Observation& observation) const override {
+    const double area = observation.EvaluationRegion().area();
+    MaskedSums out;
+    out.finish = [area](const std::vector<double>&, double valid_count) {
+      if (area == 0) {
+        return MetricValue::Undefined("empty evaluation region: the ROI does not overlap the image");
+      }
+      return MetricValue::Of(100.0 * valid_count / area);
+    };
+    return out;
+  }
 };
 
 }  // namespace

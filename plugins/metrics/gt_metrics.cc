@@ -66,6 +66,64 @@ class GtMetric : public Metric {
     }
     return MetricValue::Undefined("unknown ground-truth metric kind");
   }
+
+  // Terms: GT pixels, GT pixels that count as errors (above the threshold, or KITTI's outlier
+  // rule), and |d - gt| for the end-point error; the same comparisons as CompareWithGroundTruth.
+  std::optional<MaskedSums> Decompose(const Observation& observation) const override {
+    const cv::Mat& evaluate = observation.GroundTruthMask();
+    const int gt_pixels = cv::countNonZero(evaluate);
+    MaskedSums out;
+    if (gt_pixels == 0) {
+      out.finish = [](const std::vector<double>&, double) {
+        return MetricValue::Undefined(kNoGtPixel);
+      };
+      return out;
+    }
+    const cv::Mat& estimate = observation.disparity().value;
+    const cv::Mat& truth = observation.pair().ground_truth->disparity;
+    cv::Mat gt(evaluate.size(), CV_64FC1, cv::Scalar::all(0.0));
+    cv::Mat error(evaluate.size(), CV_64FC1, cv::Scalar::all(0.0));
+    const double threshold = threshold_tenths / 10.0;
+    for (int y = 0; y < evaluate.rows; ++y) {
+      const uchar* e = evaluate.ptr<uchar>(y);
+      const float* d = estimate.ptr<float>(y);
+      const float* g = truth.ptr<float>(y);
+      double* t_gt = gt.ptr<double>(y);
+      double* t_error = error.ptr<double>(y);
+      for (int x = 0; x < evaluate.cols; ++x) {
+        if (!e[x]) continue;
+        const double abs_error = std::abs(static_cast<double>(d[x]) - g[x]);
+        t_gt[x] = 1.0;
+        if (kKind == GtKind::kEpe) {
+          t_error[x] = abs_error;
+        } else if (kKind == GtKind::kD1) {
+          t_error[x] = abs_error > kD1AbsolutePx && abs_error > kD1Relative * std::abs(g[x]);
+        } else {
+          t_error[x] = abs_error > threshold;
+        }
+      }
+    }
+    out.terms = {gt, error};
+    const double per_gt = 100.0 / gt_pixels;
+    out.finish = [gt_pixels, per_gt](const std::vector<double>& sums, double) {
+      const double estimated = sums[0], errors = sums[1];
+      switch (kKind) {
+        case GtKind::kBad:
+        case GtKind::kD1:
+          return MetricValue::Of(per_gt * (gt_pixels - estimated + errors));
+        case GtKind::kErr:
+          if (estimated == 0) return MetricValue::Undefined(kNoEstimate);
+          return MetricValue::Of(100.0 * errors / estimated);
+        case GtKind::kDensity:
+          return MetricValue::Of(per_gt * estimated);
+        case GtKind::kEpe:
+          if (estimated == 0) return MetricValue::Undefined(kNoEstimate);
+          return MetricValue::Of(errors / estimated);
+      }
+      return MetricValue::Undefined("unknown ground-truth metric kind");
+    };
+    return out;
+  }
 };
 
 using GtBad05 = GtMetric<GtKind::kBad, 5>;

@@ -50,6 +50,24 @@ class UniquenessMargin : public Metric {
     return MetricValue::Of(100.0 * static_cast<double>(confident) / static_cast<double>(total));
   }
 
+  // One term: the pixel is confident (margin >= 1.5).
+  std::optional<MaskedSums> Decompose(const Observation& observation) const override {
+    const cv::Mat& margin = observation.disparity().uniqueness_margin;
+    if (margin.type() != CV_32FC1 || margin.size() != observation.disparity().size()) {
+      return std::nullopt;  // Evaluate says why.
+    }
+    cv::Mat confident;
+    cv::compare(margin, kConfidentMargin, confident, cv::CMP_GE);  // 255 / 0.
+    confident.convertTo(confident, CV_64FC1, 1.0 / 255.0);
+    MaskedSums out;
+    out.terms = {confident};
+    out.finish = [](const std::vector<double>& sums, double valid_count) {
+      if (valid_count == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
+      return MetricValue::Of(100.0 * sums[0] / valid_count);
+    };
+    return out;
+  }
+
  private:
   static constexpr const char* kNoMargin =
       "the matcher does not expose its matching costs (no uniqueness margin in the disparity); "

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "stereoloop/decision_batch.h"
 #include "stereoloop/disparity.h"
 #include "stereoloop/parameter.h"
 #include "stereoloop/stereo_pair.h"
@@ -75,7 +76,30 @@ class Matcher {
     (void)on;
     return false;
   }
+
+  // Batch decisions (stereoloop/decision_batch.h). The parameters that the points of one batch
+  // may differ in: those the matcher's last stage reads, decided per pixel on a stored search
+  // (fast-bm: uniquenessRatio, textureThreshold, disp12MaxDiff, speckleWindowSize,
+  // speckleRange). Empty, the default: the matcher has no batch decisions.
+  virtual std::vector<std::string> DecisionParameters() const { return {}; }
+  // Decides `points` on `pair` together: one content hash and one look-up of the stored stages
+  // for all of them; a point's map is then made when asked (DecisionBatch::Map), and a batch
+  // whose points differ only in their masks sums per-pixel terms for all of them in one pass
+  // (DecisionBatch::SumValid). The points may be partial (defaults fill them) and must agree on
+  // every parameter outside DecisionParameters(); each is validated as Compute validates. Throws
+  // InvalidArgument when they do not agree, when `points` is empty, or when the matcher has no
+  // batch decisions (the default). Not re-entrant, as Compute; the batch must not outlive the
+  // pair.
+  virtual std::unique_ptr<DecisionBatch> DecideBatch(const StereoPair& pair,
+                                                     const std::vector<ParameterSet>& points);
 };
+
+// The points of a batch as DecideBatch implementations check them: each completed with the spec's
+// defaults and validated for `size` (InvalidArgument naming the point and the rule), and all
+// agreeing on the parameters outside `matcher.DecisionParameters()` (InvalidArgument naming the
+// first parameter that differs). Throws InvalidArgument for an empty batch.
+std::vector<ParameterSet> CompleteBatchPoints(const Matcher& matcher, cv::Size size,
+                                              const std::vector<ParameterSet>& points);
 
 // Turns the cost right view on in `matcher` when one of the registered metrics `metric_names`
 // reads it (MetricInfo::uses_cost_right_view). Returns whether it is on. Unknown names throw

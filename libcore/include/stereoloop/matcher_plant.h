@@ -81,10 +81,29 @@ class MatcherPlant : public Plant {
 
  protected:
   Measurement Measure(const std::vector<double>& snapped) const override;
+  // Points that share every parameter outside the matcher's decision parameters
+  // (Matcher::DecisionParameters) are decided in one batch per group: when they differ only in
+  // their masks and every metric is a MaskedSums (Metric::Decompose), all their metrics come from
+  // one pass (DecisionBatch::SumValid); otherwise each point's map is made from the batch and
+  // measured as Measure does. False (measure one by one) when the matcher has no batch
+  // decisions or no two points share a search.
+  bool MeasureBatch(const std::vector<std::vector<double>>& snapped,
+                    std::vector<Measurement>* out, std::vector<double>* seconds) const override;
 
  private:
   struct Workers;  // One matcher clone per TBB thread.
 
+  // The measurement of one point from its map (Measure after the matcher ran).
+  Measurement MeasureMap(Disparity disparity, const ParameterSet& params) const;
+  // The points `members` of one batch group, into `out` and `seconds`.
+  void MeasureGroup(const std::vector<std::size_t>& members,
+                    const std::vector<ParameterSet>& params,
+                    const std::vector<std::vector<double>>& snapped, std::vector<Measurement>* out,
+                    std::vector<double>* seconds) const;
+  // All metrics of the batch's points from one pass, when the batch differs only in masks and
+  // every metric decomposes; false otherwise (nothing written).
+  bool MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
+                    const std::vector<ParameterSet>& params, std::vector<Measurement>* out) const;
   // The degenerate measurement of a point that has none, for `why`.
   Measurement Failed(const std::string& note, const std::string& why) const;
 

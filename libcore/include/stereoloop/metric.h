@@ -1,8 +1,12 @@
 // The metric plugin interface: an Observation in, one number out.
 #pragma once
 
+#include <functional>
 #include <limits>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "stereoloop/observation.h"
 
@@ -32,6 +36,19 @@ struct MetricValue {
   }
 };
 
+// A metric written as a function of sums over the valid pixels of the evaluation ROI, of per-pixel
+// terms that depend on the disparity's values but not on which pixels are valid: the density,
+// the ground-truth errors. A batch of decisions whose points differ only in their masks
+// (DecisionBatch::MasksOnly) then evaluates it for every point from one pass
+// (DecisionBatch::SumValid), without making a map per point.
+struct MaskedSums {
+  // Per-pixel terms, CV_64FC1 of the disparity's size, each summed over the valid ROI pixels.
+  std::vector<cv::Mat> terms;
+  // The metric's value from those sums (in the order of `terms`) and the count of valid ROI
+  // pixels: what Evaluate returns for an observation with that mask.
+  std::function<MetricValue(const std::vector<double>& sums, double valid_count)> finish;
+};
+
 class Metric {
  public:
   virtual ~Metric() = default;
@@ -41,6 +58,11 @@ class Metric {
   virtual bool Applicable(const Observation& observation, std::string* why) const;
   // Pure: the same observation gives the same value.
   virtual MetricValue Evaluate(const Observation& observation) const = 0;
+  // The metric as MaskedSums over `observation`'s values (its valid mask is not read), or none
+  // when it is not such a function (the default: neighbourhoods, right views, entropies). For
+  // any valid mask on the same values, finish(sums over it) equals Evaluate (to rounding; tests
+  // check it per metric). Called only where Applicable.
+  virtual std::optional<MaskedSums> Decompose(const Observation& observation) const;
 };
 
 }  // namespace stereoloop

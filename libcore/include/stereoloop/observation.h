@@ -47,6 +47,8 @@ class Observation {
   // Sets the source (clears a right disparity computed from an earlier one).
   void set_source(MatchSource source);
 
+  // The evaluation ROI of the disparity clipped to the image (the whole image when it has none).
+  cv::Rect EvaluationRegion() const;
   // Valid pixels inside the evaluation ROI, CV_8UC1 (255 = valid), full image size.
   const cv::Mat& ValidMask() const;
   // Depth Z [m], CV_32FC1, NaN where invalid. Needs a camera (throws InvalidArgument otherwise).

@@ -154,6 +154,14 @@ class Plant {
   using Measurement = PlantMeasurement;
   // Measures one snapped point. Must be safe to call from several threads at once (EvaluateBatch).
   virtual Measurement Measure(const std::vector<double>& snapped) const = 0;
+  // Measures several snapped points together, where the plant can do better than one by one
+  // (MatcherPlant: points that share a matcher's stored search, decided in one batch). Fills
+  // `out` and `seconds` (one per point, in order; a point's share of the batch's time [s]) and
+  // returns true; or returns false, touching neither, to have them measured one by one in
+  // parallel, the default. Each result must equal Measure's for that point (to rounding).
+  // Called from one thread at a time; may run TBB loops inside.
+  virtual bool MeasureBatch(const std::vector<std::vector<double>>& snapped,
+                            std::vector<Measurement>* out, std::vector<double>* seconds) const;
 
  private:
   std::string MemoKey(const std::vector<double>& snapped) const;
@@ -161,6 +169,8 @@ class Plant {
   Evaluation Record(Evaluation e);
   // Measure(snapped), or the store's recorded measurement; `seconds` is the measuring time.
   Measurement MeasureOrReplay(const std::vector<double>& snapped, double* seconds) const;
+  // Measure(snapped) (unless asked to stop: Cancelled), handed to the store.
+  Measurement MeasureAndRecord(const std::vector<double>& snapped, double* seconds) const;
 
   PlantBudget budget_;
   std::map<std::string, int> memo_;  // Snapped point -> trace index.

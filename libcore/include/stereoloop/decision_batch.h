@@ -1,0 +1,47 @@
+// Batch decisions: parameter sets that differ only in a matcher's decision parameters (those of
+// its last, per-pixel stage), decided on one pair together, with one look-up of the matcher's
+// stored search for all of them (Matcher::DecideBatch). A sweep over uniquenessRatio x
+// textureThreshold, or an online loop that re-optimises those every frame, evaluates hundreds of
+// such points for about the price of one search.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "stereoloop/disparity.h"
+
+namespace stereoloop {
+
+// Per point of a batch, over one region: how many of its pixels are valid, and the sums of some
+// per-pixel terms over them (DecisionBatch::SumValid).
+struct ValidSums {
+  std::vector<double> count;              // [point]: valid pixels in the region.
+  std::vector<std::vector<double>> sums;  // [point][term]: the term summed over those pixels.
+};
+
+class DecisionBatch {
+ public:
+  virtual ~DecisionBatch() = default;
+
+  // Points in the batch, in the order DecideBatch was given them.
+  virtual int size() const = 0;
+
+  // Point k's map, made when asked: exactly what Matcher::Compute returns for that point (its
+  // maps read-only and possibly shared with the matcher's caches, as Compute's). 0 <= k < size().
+  virtual Disparity Map(int k) const = 0;
+
+  // True when every point's map has the same values (and cost maps) and the points differ only
+  // in their valid masks, and every value that any point may flag valid is finite: then Map(k)
+  // for any k describes all of them but the mask, and SumValid answers.
+  virtual bool MasksOnly() const = 0;
+
+  // Only when MasksOnly(): for every point, its valid pixels inside `region` (clipped to the
+  // image) and the sums of each of `terms` (CV_64FC1 maps of the image's size) over those
+  // pixels, from one pass over the region for all the points. Exact for integer-valued terms;
+  // others are summed in another order than a loop over one map would (equal to rounding), but
+  // the same whatever the number of threads. Throws InvalidArgument when !MasksOnly() or a term
+  // has another type or size.
+  virtual ValidSums SumValid(const cv::Rect& region, const std::vector<cv::Mat>& terms) const = 0;
+};
+
+}  // namespace stereoloop

@@ -1,0 +1,35 @@
+// fast-bm's batch decisions (stereoloop/decision_batch.h): the points of one batch share a
+// stored search, so a point's map is stage 3 alone (Decide), and when no point runs the
+// left-right check or the speckle filter every point keeps the search's values and differs only
+// in its mask. Then a pixel's fate for every point is told by two small numbers, the rank of its
+// texture sum among the batch's textureThreshold values and its rejecting uniquenessRatio: one
+// pass sorts the pixels into those cells, and a point's sums are the sums of the cells it
+// accepts (a 2-D suffix sum).
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "matchers/fast_bm_params.h"
+#include "matchers/fast_bm_search.h"
+#include "stereoloop/decision_batch.h"
+
+namespace stereoloop::matchers::fast_bm {
+
+class SearchDecisionBatch final : public DecisionBatch {
+ public:
+  // `points` are complete, valid and share the stage-1/2 parameters `search` was made with.
+  SearchDecisionBatch(std::shared_ptr<const SearchResult> search, std::vector<BmParams> points);
+
+  int size() const override { return static_cast<int>(points_.size()); }
+  Disparity Map(int k) const override;
+  bool MasksOnly() const override { return masks_only_; }
+  ValidSums SumValid(const cv::Rect& region, const std::vector<cv::Mat>& terms) const override;
+
+ private:
+  std::shared_ptr<const SearchResult> search_;
+  std::vector<BmParams> points_;
+  bool masks_only_ = true;
+};
+
+}  // namespace stereoloop::matchers::fast_bm
