@@ -8,7 +8,13 @@
 //   FastBmHash     the content hash of both views that every compute takes to find its cache
 //                  entries (part of the stage-3 recompute: the floor of a cached evaluation);
 //   FloorSweep2D   808 times the hash and a fresh 1-byte valid mask: what any 808-evaluation
-//                  sweep costs under the Matcher contract before deciding a single pixel.
+//                  sweep costs under the Matcher contract before deciding a single pixel;
+//   FastBmBatchU / FastBmBatch2D  the 101 and 808 points as one batch (Matcher::DecideBatch)
+//                  from emptied caches: the search, then every point's valid-pixel count and the
+//                  sum of a per-pixel term over its valid pixels in one pass (SumValid);
+//   PlantSweepU / PlantSweep2D  the 101 and 808 points through MatcherPlant::EvaluateBatch from
+//                  emptied caches, with density and gt-bad-2 measured at each: what `sweep` runs,
+//                  without its journal.
 // Each at 1 thread and at all cores (OpenCV's threads and a TBB arena both limited), on teddy
 // (64 disparities), a synthetic 640x480 pair (64) and KITTI 000070 (128). A sweep at all cores
 // runs its evaluations on TBB with one clone per thread, as MatcherPlant does. scripts/bench
@@ -29,6 +35,7 @@
 #include "matchers/fast_bm.h"
 #include "matchers/fast_bm_cache.h"
 #include "stereoloop/matcher.h"
+#include "stereoloop/matcher_plant.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/simd.h"
 #include "stereoloop/confidence_model.h"
@@ -287,6 +294,57 @@ void Register(const BenchScene& s, int threads) {
       p["textureThreshold"] = t;
       sweep_2d.push_back(p);
     }
+  }
+  for (const auto& [name, points] :
+       {std::pair{"FastBmBatchU", sweep_u}, std::pair{"FastBmBatch2D", sweep_2d}}) {
+    benchmark::RegisterBenchmark(
+        (name + suffix).c_str(),
+        [&s, threads, points = points](benchmark::State& st) {
+          const StereoPair& pair = Pair(s);
+          matchers::FastBm m;
+          const cv::Mat term(pair.size(), CV_64FC1, cv::Scalar::all(1.0));
+          const cv::Rect whole(0, 0, pair.size().width, pair.size().height);
+          WithThreads(threads, [&] {
+            for (auto _ : st) {
+              EmptyCaches(&m);
+              const auto batch = m.DecideBatch(pair, points);
+              benchmark::DoNotOptimize(batch->SumValid(whole, {term}));
+            }
+          });
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  for (const auto& [name, points] :
+       {std::pair{"PlantSweepU", sweep_u}, std::pair{"PlantSweep2D", sweep_2d}}) {
+    benchmark::RegisterBenchmark(
+        (name + suffix).c_str(),
+        [&s, threads, base, points = points](benchmark::State& st) {
+          const StereoPair& pair = Pair(s);
+          auto matcher = MatcherRegistry::Instance().Create("fast-bm");
+          std::vector<Actuator> actuators = {Actuator::Parse("uniquenessRatio", matcher->Spec()),
+                                             Actuator::Parse("textureThreshold", matcher->Spec())};
+          MatcherPlant::Options options;
+          options.budget.max_evaluations = static_cast<int>(points.size());
+          options.extra_metrics = {"gt-bad-2"};
+          MatcherPlant plant(pair, std::move(matcher), base, std::move(actuators),
+                             Objective::Parse("density"), options);
+          plant.set_keep_trace(false);
+          std::vector<std::vector<double>> xs;
+          for (const ParameterSet& p : points) xs.push_back(plant.ToNormalized(p));
+          // The plant's own fast-bm (its clones share its stage cache).
+          auto* fast_bm = const_cast<matchers::FastBm*>(
+              static_cast<const matchers::FastBm*>(&plant.matcher()));
+          WithThreads(threads, [&] {
+            for (auto _ : st) {
+              EmptyCaches(fast_bm);
+              plant.ResetBudget(options.budget);
+              benchmark::DoNotOptimize(plant.EvaluateBatch(xs));
+            }
+          });
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
   RegisterSweep("FastBmSweepU" + suffix, s, threads, sweep_u);
   RegisterSweep("FastBmSweep2D" + suffix, s, threads, sweep_2d);

@@ -33,6 +33,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/plugins/controllers/nlopt_controller_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/sweep_controller_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_cache_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_batch_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/opencv_export_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/opencv_matchers_test.cc

@@ -33,11 +33,12 @@ std::vector<ParameterSet> CompleteBatchPoints(const Matcher& matcher, cv::Size s
       throw InvalidArgument("point " + std::to_string(k) + " of the batch: " + e.what());
     }
     if (!out.empty()) {
-      for (const auto& [name, value] : p) {
-        if (!is_decision(name) && out.front().at(name) != value) {
-          throw InvalidArgument("point " + std::to_string(k) + " of the batch has " + name +
-                                " = " + spec.Get(name).Format(value) + " and point 0 has " +
-                                spec.Get(name).Format(out.front().at(name)) +
+      // Both are complete: the same names in the same order.
+      for (auto a = p.begin(), b = out.front().begin(); a != p.end(); ++a, ++b) {
+        if (a->second != b->second && !is_decision(a->first)) {
+          throw InvalidArgument("point " + std::to_string(k) + " of the batch has " + a->first +
+                                " = " + spec.Get(a->first).Format(a->second) + " and point 0 has " +
+                                spec.Get(a->first).Format(b->second) +
                                 ": the points of one batch may differ only in the decision "
                                 "parameters");
         }

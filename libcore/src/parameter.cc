@@ -314,6 +314,11 @@ ParameterSet ParameterSpec::Defaults() const {
 }
 
 ParameterSet ParameterSpec::Complete(const ParameterSet& values) const {
+  if (values.size() == parameters_.size() &&
+      std::all_of(values.begin(), values.end(),
+                  [this](const auto& nv) { return Find(nv.first) != nullptr; })) {
+    return values;  // Already complete (names in a map are unique).
+  }
   ParameterSet out = Defaults();
   for (const auto& [name, value] : values) {
     Get(name);  // Throws NotFound for a stranger.
@@ -328,14 +333,25 @@ ParameterSet ParameterSpec::Complete(const ParameterSet& values) const {
 bool ParameterSpec::Validate(const ParameterSet& values, cv::Size image_size,
                              std::string* error) const {
   std::vector<std::string> problems;
+  std::size_t known = 0;
   for (const auto& [name, value] : values) {
-    if (Find(name) == nullptr)
+    if (Find(name) != nullptr) {
+      ++known;
+    } else {
       problems.push_back(UnknownParameterMessage(name, owner_, parameters_));
+    }
   }
-  ParameterSet complete = Defaults();
-  for (const auto& [name, value] : values) {
-    if (Find(name) != nullptr) complete[name] = value;
+  // A complete set (every parameter named once, as Complete gives; the usual case in a loop) is
+  // read as it is; a partial one is completed with the defaults first.
+  ParameterSet completed;
+  const bool is_complete = known == parameters_.size() && problems.empty();
+  if (!is_complete) {
+    completed = Defaults();
+    for (const auto& [name, value] : values) {
+      if (Find(name) != nullptr) completed[name] = value;
+    }
   }
+  const ParameterSet& complete = is_complete ? values : completed;
   for (const Parameter& p : parameters_) {
     const double v = complete.at(p.name);
     if (!p.Accepts(v)) problems.push_back(p.name + " = " + p.Format(v) + ": " + p.DescribeDomain());

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -291,6 +293,60 @@ TEST_F(MatcherPlantTest, BatchEqualsSerial) {
     const Evaluation s = b.Evaluate(xs[i]);
     EXPECT_EQ(batch[i].cost.value, s.cost.value) << i;
     EXPECT_EQ(batch[i].metrics.at("gt-bad-2").value, s.metrics.at("gt-bad-2").value) << i;
+  }
+}
+
+// fast-bm's points that share a search are measured in one batch (MeasureBatch): with metrics
+// that decompose (one pass for every point), with one that does not (a map per point), and with
+// the speckle filter among the actuators (values differ per point), the results equal
+// measuring the points one by one.
+TEST_F(MatcherPlantTest, FastBmBatchesEqualOneByOne) {
+  auto make = [&](std::vector<std::string> actuators, std::vector<std::string> extra) {
+    auto matcher = MatcherRegistry::Instance().Create("fast-bm");
+    std::vector<Actuator> acts;
+    for (const auto& a : actuators) acts.push_back(Actuator::Parse(a, matcher->Spec()));
+    MatcherPlant::Options options;
+    options.budget.max_evaluations = 1000;
+    options.extra_metrics = std::move(extra);
+    return std::make_unique<MatcherPlant>(pair_, std::move(matcher),
+                                          ParameterSet{{"numDisparities", 32}, {"blockSize", 11}},
+                                          std::move(acts), Objective::Parse("density"), options);
+  };
+  const std::vector<std::string> decomposing = {"gt-bad-2",   "gt-err-2", "gt-density",
+                                                "gt-epe",     "gt-d1",    "gt-bad-0.5",
+                                                "uniqueness-margin"};
+  struct Case {
+    std::vector<std::string> actuators;
+    std::vector<std::string> metrics;
+  };
+  const std::vector<Case> cases = {
+      {{"uniquenessRatio=0:100", "textureThreshold=0:50"}, decomposing},
+      {{"uniquenessRatio=0:100", "textureThreshold=0:50"}, {"gt-bad-2", "p8-entropy"}},
+      {{"uniquenessRatio=0:30", "speckleWindowSize=0:100"}, decomposing},
+      {{"uniquenessRatio=0:30", "blockSize=5:15"}, decomposing},
+  };
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (const Case& c : cases) {
+    std::vector<std::vector<double>> xs;
+    for (int i = 0; i < 40; ++i) xs.push_back({uniform(random), uniform(random)});
+    const auto batched = make(c.actuators, c.metrics);
+    const auto single = make(c.actuators, c.metrics);
+    const std::vector<Evaluation> got = batched->EvaluateBatch(xs);
+    ASSERT_EQ(got.size(), xs.size());
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      const Evaluation want = single->Evaluate(xs[i]);
+      EXPECT_EQ(got[i].cached, want.cached);
+      EXPECT_DOUBLE_EQ(got[i].cost.value, want.cost.value) << c.actuators[1] << " point " << i;
+      for (const auto& [name, value] : want.metrics) {
+        ASSERT_TRUE(got[i].metrics.count(name)) << name;
+        EXPECT_EQ(got[i].metrics.at(name).defined(), value.defined()) << name;
+        if (value.defined()) {
+          EXPECT_NEAR(got[i].metrics.at(name).value, value.value, 1e-9 * (1 + std::abs(value.value)))
+              << c.actuators[1] << " " << name << " point " << i;
+        }
+      }
+    }
   }
 }
 

@@ -49,8 +49,9 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
   }
   const cv::Size size = search_->disparity16.size();
   for (const cv::Mat& t : terms) {
-    if (t.type() != CV_64FC1 || t.size() != size) {
-      throw InvalidArgument("decision batch: a term map is not CV_64FC1 of the image's size");
+    if ((t.type() != CV_64FC1 && t.type() != CV_8UC1) || t.size() != size) {
+      throw InvalidArgument(
+          "decision batch: a term map is neither CV_64FC1 nor CV_8UC1 of the image's size");
     }
   }
   // The textureThreshold values, increasing; a pixel's rank is how many of them its texture sum
@@ -78,6 +79,7 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
   std::vector<std::vector<double>> partial(static_cast<std::size_t>(blocks));
   tbb::parallel_for(tbb::blocked_range<int>(0, blocks, 1), [&](const tbb::blocked_range<int>& r) {
     std::vector<const double*> term_rows(terms.size());
+    std::vector<const uchar*> flag_rows(terms.size());
     for (int b = r.begin(); b < r.end(); ++b) {
       std::vector<double>& h = partial[static_cast<std::size_t>(b)];
       h.assign(cells * stride, 0.0);
@@ -85,14 +87,20 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
       for (int y = area.y + b * kBlockRows; y < y_end; ++y) {
         const ushort* texture = search_->texture.ptr<ushort>(y);
         const uchar* ratio = search_->rejecting_ratio.ptr<uchar>(y);
-        for (std::size_t j = 0; j < terms.size(); ++j) term_rows[j] = terms[j].ptr<double>(y);
+        for (std::size_t j = 0; j < terms.size(); ++j) {
+          const bool flag = terms[j].type() == CV_8UC1;
+          term_rows[j] = flag ? nullptr : terms[j].ptr<double>(y);
+          flag_rows[j] = flag ? terms[j].ptr<uchar>(y) : nullptr;
+        }
         for (int x = area.x; x < area.x + area.width; ++x) {
           const std::size_t cell =
               static_cast<std::size_t>(rank_of[texture[x]]) * kRatioCells +
               std::min<int>(ratio[x], kRatioCells - 1);
           double* c = h.data() + cell * stride;
           c[0] += 1.0;
-          for (std::size_t j = 0; j < terms.size(); ++j) c[j + 1] += term_rows[j][x];
+          for (std::size_t j = 0; j < terms.size(); ++j) {
+            c[j + 1] += term_rows[j] != nullptr ? term_rows[j][x] : (flag_rows[j][x] != 0 ? 1.0 : 0.0);
+          }
         }
       }
     }

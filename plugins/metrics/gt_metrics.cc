@@ -81,29 +81,27 @@ class GtMetric : public Metric {
     }
     const cv::Mat& estimate = observation.disparity().value;
     const cv::Mat& truth = observation.pair().ground_truth->disparity;
-    cv::Mat gt(evaluate.size(), CV_64FC1, cv::Scalar::all(0.0));
-    cv::Mat error(evaluate.size(), CV_64FC1, cv::Scalar::all(0.0));
+    // The end-point error sums |d - gt|; the others count the pixels in error (an indicator).
+    constexpr bool kSumsErrors = kKind == GtKind::kEpe;
+    cv::Mat error(evaluate.size(), kSumsErrors ? CV_64FC1 : CV_8UC1, cv::Scalar::all(0));
     const double threshold = threshold_tenths / 10.0;
     for (int y = 0; y < evaluate.rows; ++y) {
       const uchar* e = evaluate.ptr<uchar>(y);
       const float* d = estimate.ptr<float>(y);
       const float* g = truth.ptr<float>(y);
-      double* t_gt = gt.ptr<double>(y);
-      double* t_error = error.ptr<double>(y);
       for (int x = 0; x < evaluate.cols; ++x) {
         if (!e[x]) continue;
         const double abs_error = std::abs(static_cast<double>(d[x]) - g[x]);
-        t_gt[x] = 1.0;
-        if (kKind == GtKind::kEpe) {
-          t_error[x] = abs_error;
-        } else if (kKind == GtKind::kD1) {
-          t_error[x] = abs_error > kD1AbsolutePx && abs_error > kD1Relative * std::abs(g[x]);
+        if constexpr (kSumsErrors) {
+          error.ptr<double>(y)[x] = abs_error;
+        } else if constexpr (kKind == GtKind::kD1) {
+          error.ptr<uchar>(y)[x] = abs_error > kD1AbsolutePx && abs_error > kD1Relative * std::abs(g[x]);
         } else {
-          t_error[x] = abs_error > threshold;
+          error.ptr<uchar>(y)[x] = abs_error > threshold;
         }
       }
     }
-    out.terms = {gt, error};
+    out.terms = {evaluate, error};  // The GT mask itself counts the GT pixels.
     const double per_gt = 100.0 / gt_pixels;
     out.finish = [gt_pixels, per_gt](const std::vector<double>& sums, double) {
       const double estimated = sums[0], errors = sums[1];

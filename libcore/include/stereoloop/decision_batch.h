@@ -36,8 +36,9 @@ class DecisionBatch {
   virtual bool MasksOnly() const = 0;
 
   // Only when MasksOnly(): for every point, its valid pixels inside `region` (clipped to the
-  // image) and the sums of each of `terms` (CV_64FC1 maps of the image's size) over those
-  // pixels, from one pass over the region for all the points. Exact for integer-valued terms;
+  // image) and the sums of each of `terms` over those pixels, from one pass over the region for
+  // all the points. A term is a map of the image's size, CV_64FC1 (values) or CV_8UC1 (an
+  // indicator: a non-zero pixel counts 1, so a mask needs no conversion). Exact for integer terms;
   // others are summed in another order than a loop over one map would (equal to rounding), but
   // the same whatever the number of threads. Throws InvalidArgument when !MasksOnly() or a term
   // has another type or size.

@@ -42,7 +42,8 @@ struct MetricValue {
 // (DecisionBatch::MasksOnly) then evaluates it for every point from one pass
 // (DecisionBatch::SumValid), without making a map per point.
 struct MaskedSums {
-  // Per-pixel terms, CV_64FC1 of the disparity's size, each summed over the valid ROI pixels.
+  // Per-pixel terms of the disparity's size, each summed over the valid ROI pixels: CV_64FC1
+  // values, or CV_8UC1 indicators (non-zero counts 1; a mask the observation already holds).
   std::vector<cv::Mat> terms;
   // The metric's value from those sums (in the order of `terms`) and the count of valid ROI
   // pixels: what Evaluate returns for an observation with that mask.

@@ -1,0 +1,131 @@
+// fast-bm's batch decisions: every map of a batch is Compute's, and the one-pass sums are the sums
+// over each point's own valid mask.
+#include "matchers/fast_bm_batch.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <random>
+#include <vector>
+
+#include "matchers/fast_bm.h"
+#include "stereoloop/error.h"
+#include "stereoloop/registry.h"
+#include "stereoloop/scene.h"
+
+namespace stereoloop::matchers {
+namespace fast_bm_batch_test {
+namespace {
+
+const StereoPair& Pair() {
+  static const StereoPair pair = LoadScene("synthetic:width=200,height=150");
+  return pair;
+}
+
+bool SameMap(const Disparity& a, const Disparity& b) {
+  if (a.value.size() != b.value.size() || cv::countNonZero(a.valid != b.valid) != 0) return false;
+  return cv::countNonZero((a.value != b.value) & a.valid) == 0;
+}
+
+// A uniquenessRatio x textureThreshold grid at blockSize 9, with the ends of both domains.
+std::vector<ParameterSet> Grid(ParameterSet base) {
+  std::vector<ParameterSet> points;
+  for (int t : {0, 1, 5, 20, 100, 400, 10000}) {
+    for (int u : {0, 1, 7, 15, 40, 99, 100}) {
+      ParameterSet p = base;
+      p["textureThreshold"] = t;
+      p["uniquenessRatio"] = u;
+      points.push_back(p);
+    }
+  }
+  return points;
+}
+
+const ParameterSet kBase = {{"numDisparities", 32}, {"blockSize", 9}};
+
+TEST(FastBmBatch, EveryMapIsComputesMap) {
+  FastBm batched, single;
+  std::vector<ParameterSet> points = Grid(kBase);
+  // Points with the left-right check and the speckle filter: their values differ.
+  ParameterSet lr = kBase, speckle = kBase;
+  lr["disp12MaxDiff"] = 1;
+  speckle["speckleWindowSize"] = 50;
+  speckle["speckleRange"] = 2;
+  points.push_back(lr);
+  points.push_back(speckle);
+  const auto batch = batched.DecideBatch(Pair(), points);
+  ASSERT_EQ(batch->size(), static_cast<int>(points.size()));
+  EXPECT_FALSE(batch->MasksOnly());
+  for (int k = 0; k < batch->size(); ++k) {
+    EXPECT_TRUE(SameMap(batch->Map(k), single.Compute(Pair(), points[static_cast<std::size_t>(k)])))
+        << "point " << k;
+  }
+  EXPECT_EQ(batched.stats().search_runs, 1);
+  EXPECT_EQ(batched.stats().batches, 1);
+  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {}), InvalidArgument);
+  EXPECT_THROW(batch->Map(batch->size()), InvalidArgument);
+}
+
+TEST(FastBmBatch, SumsAreTheSumsOverEachPointsMask) {
+  FastBm batched, single;
+  const std::vector<ParameterSet> points = Grid(kBase);
+  const auto batch = batched.DecideBatch(Pair(), points);
+  ASSERT_TRUE(batch->MasksOnly());
+  const cv::Size size = Pair().size();
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) noise.at<double>(y, x) = uniform(random);
+  }
+  // A region that cuts through the valid area, and the whole image.
+  for (const cv::Rect region : {cv::Rect(13, 7, 150, 120), cv::Rect(0, 0, size.width, size.height)}) {
+    cv::Mat positive;  // An indicator term: CV_8UC1, non-zero counts 1.
+    cv::compare(noise, 0.0, positive, cv::CMP_GT);
+    const ValidSums sums = batch->SumValid(region, {ones, noise, positive});
+    ASSERT_EQ(sums.count.size(), points.size());
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const Disparity d = single.Compute(Pair(), points[k]);
+      cv::Mat in_region = cv::Mat::zeros(size, CV_8UC1);
+      in_region(region).setTo(255);
+      const cv::Mat valid = d.valid & in_region;
+      EXPECT_EQ(sums.count[k], cv::countNonZero(valid)) << "point " << k;
+      EXPECT_EQ(sums.sums[k][0], sums.count[k]) << "an integer term sums exactly";
+      cv::Mat weight;
+      valid.convertTo(weight, CV_64FC1, 1.0 / 255.0);
+      EXPECT_NEAR(sums.sums[k][1], cv::sum(noise.mul(weight))[0], 1e-9)
+          << "point " << k;
+      EXPECT_EQ(sums.sums[k][2], cv::countNonZero(positive & valid)) << "point " << k;
+    }
+  }
+  // The smallest uniqueness and texture keep more pixels than the largest.
+  const ValidSums all = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
+  EXPECT_GT(all.count.front(), all.count.back());
+  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(size, CV_32FC1)}),
+               InvalidArgument);
+  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(10, 10, CV_8UC1)}),
+               InvalidArgument);
+}
+
+TEST(FastBmBatch, RefusesPointsOfAnotherSearch) {
+  FastBm m;
+  ParameterSet other = kBase;
+  other["blockSize"] = 11;
+  try {
+    m.DecideBatch(Pair(), {kBase, other});
+    FAIL() << "points of two searches were accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("blockSize"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(m.DecideBatch(Pair(), {}), InvalidArgument);
+  ParameterSet bad = kBase;
+  bad["blockSize"] = 4;  // Even.
+  EXPECT_THROW(m.DecideBatch(Pair(), {bad}), InvalidArgument);
+  // A matcher without batch decisions says so.
+  EXPECT_THROW(MatcherRegistry::Instance().Create("opencv-bm")->DecideBatch(Pair(), {kBase}),
+               InvalidArgument);
+}
+
+}  // namespace
+}  // namespace fast_bm_batch_test
+}  // namespace stereoloop::matchers
