@@ -10,6 +10,7 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   controllers/ceres_surrogate.cc
   controllers/es_core.cc
   controllers/extremum_seeking.cc
+  controllers/frame_search.cc
   controllers/gaussian_process.cc
   controllers/nlopt_controller.cc
   controllers/sweep_controller.cc
@@ -25,6 +26,7 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   matchers/opencv_export.cc
   matchers/opencv_sgbm.cc
   metrics/confidence.cc
+  metrics/search_confidence.cc
   metrics/density.cc
   metrics/gt_error.cc
   metrics/gt_metrics.cc

@@ -177,6 +177,11 @@ Setting SettingFor(const std::string& controller, const PlantCase& c) {
     // estimate zig-zags and needs about 370 evaluations to settle within the tolerance
     // (measured), more than the case's 300.
     s.budget = 2 * c.budget;
+  } else if (controller == "frame-search" && c.name == "valley") {
+    // Offline, frame-search is a compass search over its structural axes (here both): along the
+    // curved valley it moves a step at a time and needs about 380 evaluations to settle
+    // within the tolerance (measured), more than the case's 300.
+    s.budget = 2 * c.budget;
   }
   return s;
 }

@@ -41,6 +41,14 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
     throw InvalidArgument(std::string("AdaptiveMatcher: ") + e.what());
   }
   horopter_ = loop_spec.horopter;
+  if (adaptive) {
+    // No loop part configured: the matcher's recommended online preset, as `track` uses.
+    try {
+      ResolvePreset(&loop_spec, LoopMode::kOnline, nullptr);
+    } catch (const NotFound& e) {
+      throw InvalidArgument(AtKey("preset") + e.what());
+    }
+  }
   // The loop's names as every other face resolves them (loop.h); fixed mode runs no controller
   // step, so it needs no online mode.
   LoopRequest request;
@@ -62,15 +70,20 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
   // construction also checks the fixed values and that no metric needs ground truth, which
   // frames from a camera do not have.
   placeholder_.name = "frames";
+  searches_ = adaptive && controller_->SearchesEachFrame();
   MatcherPlant::Options plant_options;
   plant_options.horopter = horopter_;
-  plant_options.budget.max_evaluations = 1;
+  // A controller that searches each frame measures on the plant (set to each frame); the others
+  // use it for the actuators' normalisation only.
+  plant_options.budget.max_evaluations = searches_ ? std::numeric_limits<int>::max() / 2 : 1;
+  plant_options.extra_metrics = config_.adaptive.metrics;
   try {
     plant_ = std::make_unique<MatcherPlant>(placeholder_, matcher_->Clone(), config_.parameters,
                                             actuators_, objective_, plant_options);
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(std::string("AdaptiveMatcher: ") + e.what());
   }
+  plant_->set_keep_trace(false);  // Nothing grows with the frames.
   std::string why;
   if (!controller_->IsValid(*plant_, &why)) {
     throw InvalidArgument(AtKey("controller_options") + "controller '" + controller_name_ +
@@ -105,8 +118,12 @@ std::unique_ptr<AdaptiveMatcher> AdaptiveMatcher::FromFile(const std::filesystem
 
 void AdaptiveMatcher::Start() {
   const std::vector<double> x0 = plant_->DefaultPoint();
-  x_ = config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive ? controller_->Start(*plant_, x0)
-                                                                : x0;
+  x_ = x0;
+  if (searches_) {
+    controller_->StartFrames(*plant_);
+  } else if (config_.adaptive.mode == AdaptiveConfig::Mode::kAdaptive) {
+    x_ = controller_->Start(*plant_, x0);
+  }
   current_ = plant_->ToParameters(x_);
   last_good_.clear();
   size_ = cv::Size();
@@ -116,6 +133,7 @@ void AdaptiveMatcher::Start() {
   } else {
     objective_ = initial_objective_;  // Relative constraints are measured again.
   }
+  if (searches_) plant_->SetObjective(objective_);
   frame_ = AdaptiveFrame();
   stats_ = AdaptiveStats();
   sum_total_ms_ = 0.0;
@@ -221,13 +239,19 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   // With its source, so that metrics which run the matcher again (lr-consistency, the learned
   // confidence's right-view run) work online as offline.
   if (!right_matcher_) right_matcher_ = matcher_->Clone();
-  const Observation observation(pair_, std::move(disparity), horopter_,
-                                MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
+  std::optional<Observation> observation;
+  observation.emplace(pair_, std::move(disparity), horopter_,
+                      MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
   if (!measure || !f.skipped.empty()) f.metrics.clear();
   if (measure && f.skipped.empty()) {
-    Measure(observation, &f);
+    // A controller that searches measures its points on the plant; the frame's own map is
+    // measured only on the first frame, where the objective's bounds come from.
+    const bool first = stats_.frames == 0;
+    if (!searches_ || (first && (default_objective_ || objective_.HasRelativeConstraints()))) {
+      Measure(*observation, &f);
+    }
     if (adaptive) {
-      if (default_objective_ && stats_.frames == 0) {
+      if (default_objective_ && first) {
         // As `stereoloop tune`: the segmentation may not shrink below half the first frame's.
         const std::optional<Constraint> c = DefaultVoxelConstraint(f.metrics.at("voxel-count"));
         if (c) {
@@ -238,25 +262,44 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
         }
       }
       // Bounds relative to the start ("predicted-err-2<=start") come from the first frame.
-      if (stats_.frames == 0 && objective_.HasRelativeConstraints()) {
+      if (first && objective_.HasRelativeConstraints()) {
         objective_.ResolveRelativeConstraints(f.metrics, nullptr);
       }
-      Objective::Cost cost;
-      if (rule_broken) {
-        cost.degenerate = true;
-        cost.value = Objective::kDegenerateCost;
+      if (searches_) {
+        if (first) plant_->SetObjective(objective_);
+        // The decision grid on this frame's search, and now and then a structural neighbour
+        // (Controller::AdaptFrame); the frame then runs with the point chosen, a stage-3
+        // recompute on the cached search.
+        plant_->SetFrame(pair_, f.frame);
+        const Evaluation chosen = controller_->AdaptFrame(*plant_, x_);
+        x_ = chosen.x;
+        current_ = plant_->ToParameters(x_);
+        f.cost = chosen.cost.value;
+        f.metrics = chosen.metrics;
+        if (!chosen.cost.degenerate) {
+          f.parameters = current_;
+          last_good_ = current_;
+          observation.emplace(pair_, matcher_->Compute(pair_, current_), horopter_,
+                              MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
+        }
       } else {
-        cost = objective_.Evaluate(f.metrics, static_cast<double>(size_.area()));
+        Objective::Cost cost;
+        if (rule_broken) {
+          cost.degenerate = true;
+          cost.value = Objective::kDegenerateCost;
+        } else {
+          cost = objective_.Evaluate(f.metrics, static_cast<double>(size_.area()));
+        }
+        f.cost = cost.value;
+        x_ = controller_->Step(cost.value);
+        current_ = plant_->ToParameters(x_);
       }
-      f.cost = cost.value;
-      x_ = controller_->Step(cost.value);
-      current_ = plant_->ToParameters(x_);
       f.adapted = true;
     }
   }
   // Invalid pixels read NaN, in a map of the frame's own: the matcher's may be shared with its
   // caches (Disparity is read-only), and a caller may keep earlier frames.
-  f.disparity = observation.disparity();
+  f.disparity = observation->disparity();
   cv::Mat value(size_, CV_32FC1, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
   f.disparity.value.copyTo(value, f.disparity.valid);
   f.disparity.value = value;

@@ -20,6 +20,22 @@ std::vector<double> Controller::Step(double) {
                         "frame-by-frame adaptation (es)");
 }
 
+void Controller::StartFrames(const Plant& plant) {
+  (void)plant;
+  throw InvalidArgument("this controller does not search each frame (SearchesEachFrame() is false)");
+}
+
+Evaluation Controller::AdaptFrame(Plant& plant, const std::vector<double>& x) {
+  (void)plant;
+  (void)x;
+  throw InvalidArgument("this controller does not search each frame (SearchesEachFrame() is false)");
+}
+
+int Controller::FrameEvaluations(const Plant& plant) const {
+  (void)plant;
+  return 1;
+}
+
 bool ResolveStart(const Plant& plant, const MinimizeOptions& options, std::vector<double>* x0,
                   std::string* why) {
   *x0 = options.x0.empty() ? plant.DefaultPoint() : options.x0;

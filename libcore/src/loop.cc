@@ -136,8 +136,10 @@ bool ResolvePreset(LoopSpec* spec, LoopMode mode, Preset* preset, bool* recommen
     return true;
   }
   Preset found;
-  if (mode == LoopMode::kOffline && ChoosesNoLoop(*spec) &&
-      RecommendedPreset(spec->matcher, &found)) {
+  const bool recommended_for_mode = mode == LoopMode::kOffline
+                                        ? RecommendedPreset(spec->matcher, &found)
+                                        : RecommendedOnlinePreset(spec->matcher, &found);
+  if (ChoosesNoLoop(*spec) && recommended_for_mode) {
     spec->preset = found.name;
     if (recommended) *recommended = true;
     if (preset) *preset = found;
@@ -178,13 +180,16 @@ LoopRequest PrepareLoop(const LoopSpec& spec, LoopMode mode) {
   } catch (const InvalidArgument& e) {
     throw InvalidArgument("--controller " + request.controller_name + ": " + e.what());
   }
-  if (mode == LoopMode::kOnline && !request.controller->SupportsOnline()) {
+  const auto online_capable = [](const Controller& c) {
+    return c.SupportsOnline() || c.SearchesEachFrame();
+  };
+  if (mode == LoopMode::kOnline && !online_capable(*request.controller)) {
     std::vector<std::string> online;
     for (const auto& e : ControllerRegistry::Instance().Entries()) {
-      if (e.factory()->SupportsOnline()) online.push_back(e.name);
+      if (online_capable(*e.factory())) online.push_back(e.name);
     }
     throw InvalidArgument("controller '" + request.controller_name +
-                          "' has no online mode (frame-by-frame Start/Step), which online "
+                          "' has no online mode (frame-by-frame Start/Step, or a search on each frame), which online "
                           "adaptation (track, AdaptiveMatcher) needs; "
                           "use one that has: " +
                           (online.empty() ? std::string("none registered") : JoinNames(online)));

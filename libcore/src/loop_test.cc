@@ -26,11 +26,28 @@ LoopSpec BmSpec() {
 TEST(PresetTest, BuiltInsAreSortedAndFoundByName) {
   std::vector<std::string> names;
   for (const auto& p : Presets()) names.push_back(p.name);
-  EXPECT_THAT(names, ElementsAre("bm-expected-error", "bm-recommended", "p8-voxels", "paper",
-                                 "sgbm-expected-error"));
+  EXPECT_THAT(names, ElementsAre("bm-expected-error", "bm-online", "bm-recommended", "p8-voxels",
+                                 "paper", "sgbm-expected-error"));
   EXPECT_EQ(FindPreset("paper").controller, "es");
   EXPECT_THAT([] { FindPreset("nosuch"); },
-              ::testing::ThrowsMessage<NotFound>(HasSubstr("known: bm-expected-error, bm-recommended, p8-voxels")));
+              ::testing::ThrowsMessage<NotFound>(HasSubstr("known: bm-expected-error, bm-online, bm-recommended, p8-voxels")));
+}
+
+TEST(PresetTest, RecommendedOnlineOnlyForMatchersWithBatchDecisions) {
+  Preset p;
+  ASSERT_TRUE(RecommendedOnlinePreset("fast-bm", &p));
+  EXPECT_EQ(p.name, "bm-online");
+  EXPECT_EQ(p.controller, "frame-search");
+  EXPECT_FALSE(RecommendedOnlinePreset("opencv-bm", &p));  // No batch decisions.
+  // track with no loop part chosen takes it; tune does not.
+  LoopSpec online;
+  online.matcher = "fast-bm";
+  ASSERT_TRUE(ResolvePreset(&online, LoopMode::kOnline, &p));
+  EXPECT_EQ(online.preset, "bm-online");
+  LoopSpec offline;
+  offline.matcher = "fast-bm";
+  ASSERT_TRUE(ResolvePreset(&offline, LoopMode::kOffline, &p));
+  EXPECT_EQ(offline.preset, "bm-expected-error");
 }
 
 TEST(PresetTest, RecommendedOnlyWhereAStudyBacksOne) {

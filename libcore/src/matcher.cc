@@ -15,6 +15,13 @@ std::unique_ptr<DecisionBatch> Matcher::DecideBatch(const StereoPair& pair,
       "the points one by one");
 }
 
+ParameterSet Matcher::Undecided(const ParameterSet& params) const {
+  (void)params;
+  throw InvalidArgument(
+      "this matcher has no batch decisions (Matcher::DecisionParameters() is empty), so it has "
+      "no undecided map");
+}
+
 std::vector<ParameterSet> CompleteBatchPoints(const Matcher& matcher, cv::Size size,
                                               const std::vector<ParameterSet>& points) {
   if (points.empty()) throw InvalidArgument("a batch of decisions needs at least one point");

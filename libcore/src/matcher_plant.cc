@@ -98,6 +98,21 @@ std::vector<double> MatcherPlant::ToNormalized(const ParameterSet& values) const
 
 std::vector<double> MatcherPlant::DefaultPoint() const { return Snap(ToNormalized(fixed_)); }
 
+bool MatcherPlant::IsDecisionAxis(int i) const {
+  const std::vector<std::string> decisions = prototype_->DecisionParameters();
+  return std::find(decisions.begin(), decisions.end(), space_.actuator(i).name) != decisions.end();
+}
+
+void MatcherPlant::SetObjective(Objective objective) {
+  for (const auto& name : objective.MetricNames()) {
+    if (std::find(metric_names_.begin(), metric_names_.end(), name) == metric_names_.end()) {
+      throw InvalidArgument("MatcherPlant::SetObjective: metric '" + name +
+                            "' is not measured by this plant");
+    }
+  }
+  objective_ = std::move(objective);
+}
+
 void MatcherPlant::CheckStartPoint() const {
   try {
     prototype_->Spec().CheckValid(ToParameters(DefaultPoint()), pair_->size());

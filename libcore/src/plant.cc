@@ -124,6 +124,11 @@ Plant::Measurement Plant::MeasureAndRecord(const std::vector<double>& snapped,
   return m;
 }
 
+bool Plant::IsDecisionAxis(int i) const {
+  (void)i;
+  return false;
+}
+
 bool Plant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
                          std::vector<Measurement>* out, std::vector<double>* seconds) const {
   (void)snapped;

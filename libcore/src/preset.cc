@@ -56,6 +56,20 @@ std::vector<Preset> BuiltInPresets() {
        {"blockSize=5", "P1=200", "P2=800", "uniquenessRatio=10", "speckleWindowSize=100",
         "speckleRange=2", "disp12MaxDiff=1", "preFilterCap=63", "mode=0"},
        {}},
+      {"bm-online",
+       "track's and AdaptiveMatcher's loop for fast-bm (Study 7, docs/results.md): "
+       "frame-search on every frame over uniquenessRatio 0..50 and textureThreshold 0..20, "
+       "decided in one batch on the frame's search, with blockSize 7..35 probed one step away "
+       "every 10 frames, minimising search-predicted-bad-2 subject to search-predicted-err-2 no "
+       "higher than at the start point on the first frame",
+       {"uniquenessRatio=0:50", "textureThreshold=0:20", "blockSize=7:35"},
+       "search-predicted-bad-2",
+       {"search-predicted-err-2<=start"},
+       "frame-search",
+       {},
+       {},
+       {},
+       {"fast-bm"}},
       {"p8-voxels",
        "tune's defaults for matchers without a recommended preset, and track's: es on "
        "uniquenessRatio minimising the p8 entropy subject to voxel-count >= half the count at "
@@ -114,6 +128,17 @@ bool RecommendedPreset(const std::string& matcher, Preset* preset) {
   for (const auto& p : Presets()) {
     if (std::find(p.recommended_for.begin(), p.recommended_for.end(), matcher) !=
         p.recommended_for.end()) {
+      if (preset) *preset = p;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool RecommendedOnlinePreset(const std::string& matcher, Preset* preset) {
+  for (const auto& p : Presets()) {
+    if (std::find(p.recommended_online_for.begin(), p.recommended_online_for.end(), matcher) !=
+        p.recommended_online_for.end()) {
       if (preset) *preset = p;
       return true;
     }

@@ -1,6 +1,8 @@
 #include "stereoloop/experiments/track_run.h"
 
+#include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -34,7 +36,17 @@ constexpr const char* kOpenJournal = "track.open-loop.journal.jsonl";
 struct FrameResult {
   Evaluation closed;  // At the controller's point.
   Evaluation fixed;   // At the start point.
+  // Wall time of the frame [ms]: the closed loop's (adaptation and its measurements included)
+  // and the open loop's measurement of the start point, metrics included in both.
+  double closed_ms = 0.0;
+  double fixed_ms = 0.0;
 };
+
+double MeanMs(const std::vector<FrameResult>& frames, bool fixed) {
+  double sum = 0.0;
+  for (const auto& f : frames) sum += fixed ? f.fixed_ms : f.closed_ms;
+  return frames.empty() ? 0.0 : sum / static_cast<double>(frames.size());
+}
 
 // Mean over the frames where the metric has a finite value; null when none has.
 Json MeanMetrics(const std::vector<std::string>& names, const std::vector<FrameResult>& frames,
@@ -128,7 +140,10 @@ void Plan(TrackOptions* options, TrackPlan* plan) {
   CheckDomains(spec, plan->configured.parameters);
   WarnIfSearchRangeTooSmall(plan->first.pair, spec, plan->configured.parameters);
   PlantBudget budget;
-  budget.max_evaluations = static_cast<int>(plan->frames.size());  // One evaluation per frame.
+  // One evaluation per frame; a controller that searches each frame bounds its own.
+  budget.max_evaluations = request.controller->SearchesEachFrame()
+                               ? std::numeric_limits<int>::max() / 2
+                               : static_cast<int>(plan->frames.size());
   budget.threads = 1;
   plan->loop = BuildLoop(std::move(request), plan->first.pair, plan->first.horopter,
                          *plan->configured.matcher, plan->configured.parameters, budget,
@@ -211,8 +226,21 @@ std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
   std::vector<FrameResult> results;
   std::optional<Progress> progress;
   if (options.progress) progress.emplace("track", frame_count, "frames");
+  Controller& controller = *plan.loop.controller;
+  // A controller that searches each frame measures many points per frame; one that steps
+  // measures one.
+  const bool searches = controller.SearchesEachFrame();
+  const auto start = [&] {
+    if (!searches) return controller.Start(plant, x0);
+    controller.StartFrames(plant);
+    return x0;
+  };
+  using Clock = std::chrono::steady_clock;
+  const auto ms = [](Clock::time_point a) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - a).count();
+  };
   try {
-    std::vector<double> x = plan.loop.controller->Start(plant, x0);
+    std::vector<double> x = start();
     for (int t = 0; t < frame_count; ++t) {
       const StereoPair& frame = plan.frames[static_cast<std::size_t>(t)];
       if (t > 0 && frame.size() != plan.frames[static_cast<std::size_t>(t - 1)].size()) {
@@ -223,12 +251,19 @@ std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
                   << "x" << frame.size().height << ", the frame before it " << was.width << "x"
                   << was.height << ": the adaptation restarts from the start point\n";
         plan.resets.push_back(t);
-        x = plan.loop.controller->Start(plant, x0);
+        x = start();
       }
       plant.SetFrame(frame, t);
       fixed_plant.SetFrame(frame, t);
-      FrameResult r{plant.Evaluate(x), fixed_plant.Evaluate(x0)};
-      if (t + 1 < frame_count) x = plan.loop.controller->Step(r.closed.cost.value);
+      FrameResult r;
+      Clock::time_point t0 = Clock::now();
+      r.closed = searches ? controller.AdaptFrame(plant, x) : plant.Evaluate(x);
+      if (searches) x = r.closed.x;
+      r.closed_ms = ms(t0);
+      t0 = Clock::now();
+      r.fixed = fixed_plant.Evaluate(x0);
+      r.fixed_ms = ms(t0);
+      if (!searches && t + 1 < frame_count) x = controller.Step(r.closed.cost.value);
       results.push_back(std::move(r));
       if (progress) progress->Advance();
     }
@@ -332,6 +367,9 @@ Json ResultJson(const TrackPlan& plan, const std::vector<FrameResult>& results,
   result["final_actuators"] = actuator_json(last.actuators);
   result["final_parameters"] = ParametersJson(spec, loop.plant->ToParameters(last.x));
   result["wall_seconds"] = loop.plant->elapsed_seconds();
+  // Mean wall time per frame [ms], metrics (ground truth included) measured in both.
+  result["ms_per_frame"] = {{"closed_loop", MeanMs(results, false)},
+                            {"open_loop", MeanMs(results, true)}};
   result["files"] = written;
   return result;
 }

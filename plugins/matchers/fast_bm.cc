@@ -88,6 +88,15 @@ std::vector<std::string> FastBm::DecisionParameters() const {
           "speckleRange"};
 }
 
+ParameterSet FastBm::Undecided(const ParameterSet& params) const {
+  ParameterSet out = params;
+  out["textureThreshold"] = 0;   // Every texture sum passes.
+  out["uniquenessRatio"] = 0;    // BM keeps every pixel at 0.
+  out["disp12MaxDiff"] = -1;     // No left-right check.
+  out["speckleWindowSize"] = 0;  // No speckle filter.
+  return out;
+}
+
 std::unique_ptr<DecisionBatch> FastBm::DecideBatch(const StereoPair& pair,
                                                    const std::vector<ParameterSet>& points) {
   CheckPairForOpenCv(kFastBmName, pair);

@@ -40,6 +40,8 @@ class FastBm final : public Matcher {
   std::vector<std::string> DecisionParameters() const override;
   std::unique_ptr<DecisionBatch> DecideBatch(const StereoPair& pair,
                                              const std::vector<ParameterSet>& points) override;
+  // textureThreshold 0, uniquenessRatio 0, disp12MaxDiff -1, speckleWindowSize 0.
+  ParameterSet Undecided(const ParameterSet& params) const override;
   // A fresh instance sharing this one's stage cache (thread-safe), with zeroed stats.
   std::unique_ptr<Matcher> Clone() const override;
   // Every decision path shares stage 2's margin map into the Disparity.

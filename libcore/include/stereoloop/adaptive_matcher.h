@@ -133,9 +133,13 @@ class AdaptiveMatcher {
   bool default_objective_ = false;
   std::unique_ptr<Controller> controller_;
   std::string controller_name_;
+  // The controller searches each frame (Controller::SearchesEachFrame): it measures its points on
+  // plant_, set to each frame, instead of stepping once per frame.
+  bool searches_ = false;
   std::optional<Horopter> horopter_;
   StereoPair placeholder_;                // The plant's pair: the plant is used for its space only.
-  std::unique_ptr<MatcherPlant> plant_;  // Normalisation and lattice of the actuators.
+  // Normalisation and lattice of the actuators; the frames' measurements when searches_.
+  std::unique_ptr<MatcherPlant> plant_;
   std::vector<std::string> metric_names_;
   std::vector<std::unique_ptr<Metric>> metrics_;
 

@@ -56,6 +56,21 @@ class Controller {
   virtual std::vector<double> Start(const Plant& plant, const std::vector<double>& x0);
   // Takes the cost measured at the last returned point, returns the next point.
   virtual std::vector<double> Step(double cost);
+
+  // Online mode with a search on every frame, the other kind: instead of one evaluation per frame
+  // (Start / Step), the controller measures as many points as it needs on each frame's plant,
+  // whose cached stages make decision-only points cheap (Plant::IsDecisionAxis), and picks the
+  // point the frame runs with. Controllers that can return true and implement the three below;
+  // `track` and AdaptiveMatcher then call StartFrames once, and AdaptFrame on every frame.
+  virtual bool SearchesEachFrame() const { return false; }
+  // Starts (or restarts) the adaptation: no frame seen yet.
+  virtual void StartFrames(const Plant& plant);
+  // `plant` is set to the frame (Plant::BeginFrame: no memo) with a budget of at least
+  // FrameEvaluations(plant) measurements; `x` is the snapped point the frame before ran with (the
+  // start on the first). Returns the evaluation, on this frame, of the point it runs with.
+  virtual Evaluation AdaptFrame(Plant& plant, const std::vector<double>& x);
+  // The most measurements AdaptFrame takes on one frame of `plant`.
+  virtual int FrameEvaluations(const Plant& plant) const;
 };
 
 // A controller whose configuration is one Options struct (with IsValid(std::string*)): the

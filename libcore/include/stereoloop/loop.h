@@ -71,9 +71,10 @@ LoopSpec LoopSpecFromConfig(const RunConfig& config);
 // True when the spec chooses no part of the loop (no preset, objective, controller or actuator).
 bool ChoosesNoLoop(const LoopSpec& spec);
 
-// The preset in effect: spec.preset; else, offline with no loop part chosen, the matcher's
-// recommended preset (then spec->preset is set to it and `recommended`, if given, to true);
-// else none (false). NotFound for an unknown preset name.
+// The preset in effect: spec.preset; else, with no loop part chosen, the matcher's recommended
+// preset for the mode (offline: RecommendedPreset; online: RecommendedOnlinePreset; then
+// spec->preset is set to it and `recommended`, if given, to true); else none (false). NotFound
+// for an unknown preset name.
 bool ResolvePreset(LoopSpec* spec, LoopMode mode, Preset* preset, bool* recommended = nullptr);
 
 // The matcher's parameters for the loop: defaults < the preset's fixed values < spec.parameters.

@@ -92,6 +92,11 @@ class Matcher {
   // pair.
   virtual std::unique_ptr<DecisionBatch> DecideBatch(const StereoPair& pair,
                                                      const std::vector<ParameterSet>& points);
+  // `params` with every decision parameter at the value that rejects no searched pixel (fast-bm:
+  // no texture or uniqueness test, no left-right check, no speckle filter): the undecided map
+  // whose pixels every point of a batch on that search selects from, with the same values.
+  // Throws InvalidArgument when the matcher has no batch decisions (the default).
+  virtual ParameterSet Undecided(const ParameterSet& params) const;
 };
 
 // The points of a batch as DecideBatch implementations check them: each completed with the spec's

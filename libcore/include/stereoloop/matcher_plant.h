@@ -54,6 +54,7 @@ class MatcherPlant : public Plant {
   std::vector<double> Snap(const std::vector<double>& x) const override;
   ParameterSet ActuatorValues(const std::vector<double>& snapped) const override;
   std::vector<double> DefaultPoint() const override;
+  bool IsDecisionAxis(int i) const override;
 
   const ActuatorSpace& space() const { return space_; }
   const std::vector<Actuator>& actuators() const { return space_.actuators(); }
@@ -78,6 +79,10 @@ class MatcherPlant : public Plant {
   // the ROI is in the earlier frame's pixels); parameters that break a rule with the new size
   // measure as failures.
   void SetFrame(const StereoPair& pair, int frame);
+  // Replaces the objective (its metrics must be among metric_names(), e.g. the same objective
+  // with its relative constraints resolved on another frame). Between evaluations only: costs
+  // already measured (the memo) keep the old objective until the next SetFrame.
+  void SetObjective(Objective objective);
 
  protected:
   Measurement Measure(const std::vector<double>& snapped) const override;

@@ -103,6 +103,10 @@ class Plant {
   virtual ParameterSet ActuatorValues(const std::vector<double>& snapped) const = 0;
   // The usual start (a matcher's defaults).
   virtual std::vector<double> DefaultPoint() const = 0;
+  // True when axis i is a decision axis: points that differ from each other only on such axes
+  // share the plant's cached work and cost a fraction of a measurement (MatcherPlant: the
+  // matcher's decision parameters, Matcher::DecisionParameters). False by default.
+  virtual bool IsDecisionAxis(int i) const;
 
   // ---- evaluation (this class) ----
   // Memo hits return the stored result (marked cached, seconds 0) without measuring. Throws

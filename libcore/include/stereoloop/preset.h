@@ -27,6 +27,9 @@ struct Preset {
   // Matchers whose offline tuning uses this preset when no loop part is chosen (the objective
   // study's recommendation, docs/results.md).
   std::vector<std::string> recommended_for;
+  // Matchers whose online adaptation (`track`, AdaptiveMatcher) uses this preset when no loop
+  // part is chosen (Study 7).
+  std::vector<std::string> recommended_online_for;
 };
 
 // Every preset, sorted by name.
@@ -37,6 +40,9 @@ Preset FindPreset(const std::string& name);
 // the built-in defaults apply: es on uniquenessRatio minimising the p8 entropy subject to the
 // start point's voxel count, as preset p8-voxels).
 bool RecommendedPreset(const std::string& matcher, Preset* preset);
+// The same for online adaptation: the preset `track` and AdaptiveMatcher use for `matcher` when
+// no loop part is chosen; false when none (then p8-voxels' loop applies).
+bool RecommendedOnlinePreset(const std::string& matcher, Preset* preset);
 // Registers a preset; throws Error for an empty or already registered name.
 void AddPreset(Preset preset);
 

@@ -1,0 +1,60 @@
+// The frame-search controller: online adaptation that searches on every frame. On a frame it
+// measures a grid over the decision axes (Plant::IsDecisionAxis: with fast-bm, uniquenessRatio
+// and textureThreshold, decided on the frame's one search in one batch) at the current
+// structural point and runs the frame with the grid's best point. Every `structure_period`
+// frames it also measures the same grid one lattice step away on one structural axis (blockSize,
+// preFilterCap: a search of its own), cycling through the axes and both directions, and moves
+// there when that is better by more than `hysteresis`: structural parameters move at most one
+// step per probe and do not chatter between two values of nearly the same cost.
+//
+// Offline (Minimize) it is a coordinate search of the same kind: the decision grid at the current
+// structure, then every structural neighbour, moving while one is better, until none is or the
+// budget is spent.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "stereoloop/controller.h"
+
+namespace stereoloop::controllers {
+
+struct FrameSearchOptions {
+  // Grid values per decision axis, >= 2, evenly spread over the axis's lattice (both ends
+  // included; every value when the axis has fewer). The grid is their product.
+  int values = 9;
+  // Frames between two decision searches, >= 1 (1 = every frame); the frames between run with
+  // the last point found, at the matcher's own cost.
+  int period = 1;
+  // Frames between two structural probes, >= 0 (0 = the structure stays at the start).
+  int structure_period = 10;
+  // How much lower [cost units] a structural neighbour's best cost must be to move there, >= 0.
+  double hysteresis = 0.25;
+
+  bool IsValid(std::string* error) const;
+};
+
+class FrameSearchController : public ControllerWithOptions<FrameSearchOptions> {
+ public:
+  std::vector<OptionInfo> OptionList() const override;
+  void SetOptions(const std::map<std::string, std::string>& options) override;
+  bool IsValid(const Plant& plant, std::string* error) const override;
+  Summary Minimize(Plant& plant, const MinimizeOptions& options) override;
+
+  bool SearchesEachFrame() const override { return true; }
+  void StartFrames(const Plant& plant) override;
+  Evaluation AdaptFrame(Plant& plant, const std::vector<double>& x) override;
+  int FrameEvaluations(const Plant& plant) const override;
+
+  // The decision grid at `x` (snapped): `x` first, then the grid in raster order (last decision
+  // axis fastest), structural coordinates those of `x`, without repeats.
+  std::vector<std::vector<double>> DecisionGrid(const Plant& plant,
+                                                const std::vector<double>& x) const;
+
+ private:
+  int frames_ = 0;  // Frames adapted since StartFrames.
+  int probes_ = 0;  // Structural probes made: which axis and direction is next.
+};
+
+}  // namespace stereoloop::controllers

@@ -1,0 +1,101 @@
+// The learned confidence of the matcher's undecided map: for matchers with batch decisions
+// (fast-bm), the confidence of each pixel of the search with no decision test applied
+// (Matcher::Undecided), summed over the pixels the map at hand keeps. The decisions only choose
+// which of the search's pixels to return and never change a value, so a pixel keeps one
+// confidence whatever the decision parameters: these metrics decompose over the valid pixels
+// (Metric::Decompose), and a batch of decision points on one search (a sweep, an online loop's
+// frame) needs one confidence map for all of them instead of one each.
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "stereoloop/confidence_model.h"
+#include "stereoloop/metric.h"
+#include "stereoloop/observation.h"
+#include "stereoloop/registry.h"
+
+namespace stereoloop::metrics {
+namespace {
+
+// P of the undecided map (CV_32FC1, 0 where that map has no pixel) of the observation's run.
+cv::Mat UndecidedConfidence(const Observation& observation) {
+  const MatchSource& source = *observation.source();
+  const ParameterSet undecided = source.matcher->Undecided(source.parameters);
+  // A clone shares fast-bm's stage cache: the undecided map is stage 3 alone.
+  const std::unique_ptr<Matcher> matcher = source.matcher->Clone();
+  Disparity dense = matcher->Compute(observation.pair(), undecided);
+  dense.roi = observation.disparity().roi;
+  const Observation o(observation.pair(), std::move(dense), observation.horopter(),
+                      MatchSource{matcher.get(), undecided, source.right_matcher});
+  return o.Confidence().probability;
+}
+
+double RoiArea(const Observation& observation) {
+  return static_cast<double>(observation.EvaluationRegion().area());
+}
+
+enum class Kind { kBad, kErr };
+
+template <Kind kKind>
+class SearchPredicted : public Metric {
+ public:
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
+
+  bool Applicable(const Observation& observation, std::string* why) const override {
+    if (!ConfidenceApplicable(observation, why)) return false;
+    if (observation.source()->matcher->DecisionParameters().empty()) {
+      if (why != nullptr) {
+        *why = "needs a matcher with batch decisions (fast-bm), whose undecided map it reads; "
+               "use predicted-bad-2 / predicted-err-2 with other matchers";
+      }
+      return false;
+    }
+    return true;
+  }
+
+  MetricValue Evaluate(const Observation& observation) const override {
+    const cv::Mat p = UndecidedConfidence(observation);
+    const cv::Mat& valid = observation.ValidMask();
+    cv::Mat kept;
+    p.copyTo(kept, valid);
+    return Finish(cv::sum(kept)[0], cv::countNonZero(valid), RoiArea(observation));
+  }
+
+  std::optional<MaskedSums> Decompose(const Observation& observation) const override {
+    MaskedSums out;
+    cv::Mat p;
+    UndecidedConfidence(observation).convertTo(p, CV_64FC1);
+    out.terms = {p};
+    const double roi = RoiArea(observation);
+    out.finish = [roi](const std::vector<double>& sums, double valid_count) {
+      return Finish(sums[0], valid_count, roi);
+    };
+    return out;
+  }
+
+ private:
+  // `good`: sum of P over the valid ROI pixels; `valid`: their count; `roi`: the ROI's area.
+  static MetricValue Finish(double good, double valid, double roi) {
+    if (kKind == Kind::kBad) {
+      if (roi == 0) return MetricValue::Undefined("empty evaluation ROI");
+      return MetricValue::Of(100.0 * (roi - good) / roi);
+    }
+    if (valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
+    return MetricValue::Of(100.0 * (valid - good) / valid);
+  }
+};
+
+using SearchPredictedBad2 = SearchPredicted<Kind::kBad>;
+using SearchPredictedErr2 = SearchPredicted<Kind::kErr>;
+
+}  // namespace
+}  // namespace stereoloop::metrics
+
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::SearchPredictedBad2, "search-predicted-bad-2",
+                           "predicted-bad-2 with each pixel's confidence taken on the undecided "
+                           "map of its search (fast-bm), the same for every decision point: "
+                           "100 * (|ROI| - sum P) / |ROI| [%, minimise; GT-free]")
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::SearchPredictedErr2, "search-predicted-err-2",
+                           "predicted-err-2 with each pixel's confidence taken on the undecided "
+                           "map of its search (fast-bm): 100 * sum (1 - P) / |V| [%, minimise; "
+                           "GT-free]")
