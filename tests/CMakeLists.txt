@@ -31,6 +31,7 @@ stereoloop_listed_sources(STEREOLOOP_TEST_SOURCES
   ${PROJECT_SOURCE_DIR}/plugins/controllers/extremum_seeking_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/gaussian_process_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/nlopt_controller_test.cc
+  ${PROJECT_SOURCE_DIR}/plugins/controllers/frame_search_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/controllers/sweep_controller_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_cache_test.cc
   ${PROJECT_SOURCE_DIR}/plugins/matchers/fast_bm_batch_test.cc

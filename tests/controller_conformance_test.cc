@@ -432,6 +432,42 @@ TEST_P(ControllerContract, OnlineModeSmoke) {
   EXPECT_EQ(run(*ControllerRegistry::Instance().Create(name), *again), points);
 }
 
+TEST_P(ControllerContract, SearchOnEachFrameSmoke) {
+  const std::string& name = GetParam();
+  std::unique_ptr<Controller> c = ControllerRegistry::Instance().Create(name);
+  std::unique_ptr<FunctionPlant> plant = MakePlant(CaseNamed("plateau-2d"), 100000);
+  if (!c->SearchesEachFrame()) {
+    EXPECT_THROW(c->StartFrames(*plant), InvalidArgument);
+    return;
+  }
+  // Many evaluations per frame, within the controller's bound; the points stay in the box, move,
+  // and repeat for the same inputs.
+  auto run = [&](Controller& controller, FunctionPlant& p) {
+    controller.StartFrames(p);
+    std::vector<std::vector<double>> points = {p.DefaultPoint()};
+    for (int frame = 0; frame < 30; ++frame) {
+      p.BeginFrame(frame);
+      const int before = p.evaluations();
+      points.push_back(controller.AdaptFrame(p, points.back()).x);
+      EXPECT_LE(p.evaluations() - before, controller.FrameEvaluations(p)) << "frame " << frame;
+    }
+    return points;
+  };
+  const std::vector<std::vector<double>> points = run(*c, *plant);
+  bool moved = false;
+  for (const auto& x : points) {
+    ASSERT_EQ(x.size(), 2u);
+    for (double v : x) {
+      EXPECT_GE(v, 0.0);
+      EXPECT_LE(v, 1.0);
+    }
+    moved = moved || x != points.front();
+  }
+  EXPECT_TRUE(moved);
+  std::unique_ptr<FunctionPlant> again = MakePlant(CaseNamed("plateau-2d"), 100000);
+  EXPECT_EQ(run(*ControllerRegistry::Instance().Create(name), *again), points);
+}
+
 INSTANTIATE_TEST_SUITE_P(Every, ControllerContract, ::testing::ValuesIn(ControllerNames()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
                            return ControllerTestName(info.param);

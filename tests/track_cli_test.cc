@@ -71,6 +71,29 @@ TEST(TrackCliTest, ScheduleOfSixFramesWritesSixRows) {
   EXPECT_NEAR(j["mean_cost"].get<double>(), sum / 6.0, 1e-9);
 }
 
+TEST(TrackCliTest, FastBmWithNoLoopFlagsSearchesEachFrame) {
+  // fast-bm's online preset (bm-online): frame-search on the decision grid of every frame.
+  const fs::path out = MakeTempDir("track-online");
+  const CommandResult r = Track(std::string(kScene) +
+                                    " --matcher fast-bm --set numDisparities=32 "
+                                    "--schedule frames=5,exposure=1:0.5",
+                                out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("frame-search"));
+  const auto j = ReadJson(out / "result.json");
+  EXPECT_EQ(j["controller"], "frame-search");
+  EXPECT_EQ(j["objective"], "search-predicted-bad-2");
+  for (const char* key : {"closed_loop", "open_loop"}) {
+    EXPECT_GT(j["ms_per_frame"][key].get<double>(), 0.0) << key;
+  }
+  const CsvTable track = ReadCsvTable(out / "track.csv");
+  ASSERT_EQ(track.rows.size(), 5u);
+  for (const auto& row : track.rows) {
+    EXPECT_FALSE(row.at("search-predicted-bad-2").empty());
+    EXPECT_EQ(row.at("fixed_blockSize"), "21");
+  }
+}
+
 TEST(TrackCliTest, SequenceFolderOneRowPerFrame) {
   // Three frames of the synthetic pair, darker each time, as <name>L/<name>R files.
   const fs::path dir = MakeTempDir("track-seq");

@@ -133,6 +133,36 @@ TEST_F(AdaptiveMatcherTest, TheExpectedErrorObjectiveRunsOnlineWithItsBoundFromT
   EXPECT_TRUE(adaptive.objective().HasRelativeConstraints());
 }
 
+// fast-bm with no loop configured: the bm-online preset, a search on every frame (frame-search):
+// each frame runs with the point its own search chose, decisions anywhere on their grid,
+// blockSize at most one lattice step from the frame before, and the map is fast-bm's own at the
+// reported parameters.
+TEST_F(AdaptiveMatcherTest, FastBmSearchesEveryFrameWithTheOnlinePreset) {
+  RunConfig c;
+  c.matcher = "fast-bm";
+  c.parameters = {{"numDisparities", 48}};
+  c.adaptive.mode = AdaptiveConfig::Mode::kAdaptive;
+  AdaptiveMatcher adaptive(c);
+  EXPECT_EQ(adaptive.objective().ToString(), "search-predicted-bad-2");
+  // The preset probes blockSize every 10th frame.
+  const PhotometricSchedule schedule = PhotometricSchedule::Parse("frames=12,exposure=1:0.5");
+  const auto plain = MatcherRegistry::Instance().Create("fast-bm");
+  double block = 21.0;  // BM's default, the start.
+  for (int t = 0; t < schedule.frames; ++t) {
+    const StereoPair frame = ApplySchedule(*pair_, schedule, t);
+    const AdaptiveFrame& f = adaptive.Compute(frame.left, frame.right);
+    ASSERT_TRUE(f.adapted) << "frame " << t;
+    ASSERT_TRUE(std::isfinite(f.cost));
+    ASSERT_TRUE(f.metrics.at("search-predicted-bad-2").defined());
+    EXPECT_LE(std::abs(f.parameters.at("blockSize") - block), 2.0) << "frame " << t;
+    block = f.parameters.at("blockSize");
+    const Disparity d = plain->Compute(frame, f.parameters);
+    EXPECT_EQ(cv::countNonZero(f.disparity.valid != d.valid), 0) << "frame " << t;
+    EXPECT_GE(f.adaptation_ms, 0.0);
+  }
+  EXPECT_EQ(adaptive.Stats().adapted, schedule.frames);
+}
+
 TEST_F(AdaptiveMatcherTest, ATightTimeBudgetSkipsTheStepAndReusesTheParameters) {
   RunConfig c = BmConfig(AdaptiveConfig::Mode::kAdaptive);
   c.adaptive.frame_budget_ms = 1e-6;  // Nothing fits: every frame after the first skips.

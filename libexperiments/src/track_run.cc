@@ -129,6 +129,8 @@ void LoadFrames(const TrackOptions& options, TrackPlan* plan) {
 // `plan` is filled in place: its plants refer to its first frame's pair.
 void Plan(TrackOptions* options, TrackPlan* plan) {
   Preset preset;
+  // With no loop part chosen, the matcher's online preset (bm-online for fast-bm).
+  if (options->loop.matcher.empty()) options->loop.matcher = options->matcher.matcher;
   if (ResolvePreset(&options->loop, LoopMode::kOnline, &preset)) {
     options->matcher.preset_set = preset.set;
   }
