@@ -12,6 +12,12 @@
 //   FastBmBatchU / FastBmBatch2D  the 101 and 808 points as one batch (Matcher::DecideBatch)
 //                  from emptied caches: the search, then every point's valid-pixel count and the
 //                  sum of a per-pixel term over its valid pixels in one pass (SumValid);
+//   OpenLoopFrame / OnlineFrame  one AdaptiveMatcher::Compute per frame on fast-bm, frames
+//                  cycling through eight exposures of the scene (a new search each frame): in
+//                  fixed mode (the open loop), and adaptive with fast-bm's online preset
+//                  (bm-online: a decision grid per search, a blockSize probe every tenth search)
+//                  under the default adaptive.max_overhead (0.15); OnlineFrameEverySearch the
+//                  same unbounded (max_overhead 0: a search on every frame);
 //   PlantSweepU / PlantSweep2D  the 101 and 808 points through MatcherPlant::EvaluateBatch from
 //                  emptied caches, with density and gt-bad-2 measured at each: what `sweep` runs,
 //                  without its journal.
@@ -34,7 +40,9 @@
 
 #include "matchers/fast_bm.h"
 #include "matchers/fast_bm_cache.h"
+#include "stereoloop/adaptive_matcher.h"
 #include "stereoloop/matcher.h"
+#include "stereoloop/sequence.h"
 #include "stereoloop/matcher_plant.h"
 #include "stereoloop/registry.h"
 #include "stereoloop/simd.h"
@@ -341,6 +349,54 @@ void Register(const BenchScene& s, int threads) {
               plant.ResetBudget(options.budget);
               benchmark::DoNotOptimize(plant.EvaluateBatch(xs));
             }
+          });
+        })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+  struct OnlineRow {
+    const char* name;
+    AdaptiveConfig::Mode mode;
+    double max_overhead;  // adaptive.max_overhead.
+  };
+  for (const OnlineRow& row :
+       {OnlineRow{"OpenLoopFrame", AdaptiveConfig::Mode::kFixed, 0.0},
+        OnlineRow{"OnlineFrame", AdaptiveConfig::Mode::kAdaptive, AdaptiveConfig().max_overhead},
+        OnlineRow{"OnlineFrameEverySearch", AdaptiveConfig::Mode::kAdaptive, 0.0}}) {
+    benchmark::RegisterBenchmark(
+        (row.name + suffix).c_str(),
+        [&s, threads, row](benchmark::State& st) {
+          const StereoPair& pair = Pair(s);
+          // More frames than fast-bm's stage cache keeps (6 searches): every frame is new to it.
+          const PhotometricSchedule schedule =
+              PhotometricSchedule::Parse("frames=8,exposure=1:0.86");
+          std::vector<StereoPair> frames;
+          for (int t = 0; t < schedule.frames; ++t) frames.push_back(ApplySchedule(pair, schedule, t));
+          RunConfig config;
+          config.matcher = "fast-bm";
+          config.parameters = {{"numDisparities", s.num_disparities}};
+          config.adaptive.mode = row.mode;
+          config.adaptive.max_overhead = row.max_overhead;
+          WithThreads(threads, [&] {
+            AdaptiveMatcher matcher(config);
+            int t = 0;
+            // Steady state: the first frame (which measures the start to bound the objective)
+            // and the running estimates are behind, as on a camera that has been running.
+            for (; t < 4 * schedule.frames; ++t) {
+              const StereoPair& f = frames[static_cast<std::size_t>(t % schedule.frames)];
+              matcher.Compute(f.left, f.right);
+            }
+            const int warm = matcher.Stats().adapted;
+            const int warm_frames = t;
+            for (auto _ : st) {
+              const StereoPair& f = frames[static_cast<std::size_t>(t++ % schedule.frames)];
+              benchmark::DoNotOptimize(matcher.Compute(f.left, f.right));
+            }
+            // The share of frames that searched.
+            const AdaptiveStats stats = matcher.Stats();
+            const int timed = stats.frames - warm_frames;
+            st.counters["searched"] =
+                timed > 0 ? static_cast<double>(stats.adapted - warm) / timed : 0.0;
           });
         })
         ->Unit(benchmark::kMillisecond)

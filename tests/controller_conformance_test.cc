@@ -448,7 +448,8 @@ TEST_P(ControllerContract, SearchOnEachFrameSmoke) {
     for (int frame = 0; frame < 30; ++frame) {
       p.BeginFrame(frame);
       const int before = p.evaluations();
-      points.push_back(controller.AdaptFrame(p, points.back()).x);
+      const std::optional<Evaluation> e = controller.AdaptFrame(p, points.back());
+      points.push_back(e ? e->x : points.back());
       EXPECT_LE(p.evaluations() - before, controller.FrameEvaluations(p)) << "frame " << frame;
     }
     return points;

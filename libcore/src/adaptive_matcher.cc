@@ -1,5 +1,6 @@
 #include "stereoloop/adaptive_matcher.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -16,6 +17,8 @@ namespace {
 
 // Weight of the newest sample in the running estimate of the adaptation time.
 constexpr double kEstimateWeight = 0.2;
+// The share of adaptive.max_overhead the searches' account grants (see AccountOverhead).
+constexpr double kOverheadShare = 2.0 / 3.0;
 
 using Clock = std::chrono::steady_clock;
 
@@ -84,6 +87,7 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
     throw InvalidArgument(std::string("AdaptiveMatcher: ") + e.what());
   }
   plant_->set_keep_trace(false);  // Nothing grows with the frames.
+  if (searches_) search_matcher_ = plant_->matcher().Clone();
   std::string why;
   if (!controller_->IsValid(*plant_, &why)) {
     throw InvalidArgument(AtKey("controller_options") + "controller '" + controller_name_ +
@@ -105,7 +109,9 @@ AdaptiveMatcher::AdaptiveMatcher(const RunConfig& config) : config_(config) {
     }
     metrics_.push_back(std::move(metric));
   }
-  EnableCostRightViewFor(*matcher_, metric_names_);
+  // Searching controllers measure on the plant's matcher (search_matcher_); the plain one then
+  // runs the frames between searches without the cost features' right view.
+  if (!searches_) EnableCostRightViewFor(*matcher_, metric_names_);
   Start();
 }
 
@@ -136,6 +142,10 @@ void AdaptiveMatcher::Start() {
   if (searches_) plant_->SetObjective(objective_);
   frame_ = AdaptiveFrame();
   stats_ = AdaptiveStats();
+  plain_frame_ms_ = 0.0;
+  plain_frames_ = 0;
+  overhead_credit_ms_ = 0.0;
+  expected_search_overhead_ms_ = 0.0;
   sum_total_ms_ = 0.0;
   std::lock_guard<std::mutex> lock(snapshot_mutex_);
   snapshot_parameters_ = current_;
@@ -210,9 +220,23 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   f.note = restart_note;
   f.parameters = current_;
   bool rule_broken = false;
+  // A frame the controller searches runs on the plant's matcher (the cost features' right view
+  // on, when the objective reads it), whose search the plant's points then share; other frames
+  // on the plain matcher, at its own cost.
+  bool search_frame = searches_ && controller_->SearchesNextFrame();
+  std::string held;
+  if (search_frame && config_.adaptive.max_overhead > 0.0 && stats_.frames > 0 &&
+      overhead_credit_ms_ < expected_search_overhead_ms_) {
+    // The searches may add max_overhead of the matcher's time on average: not yet.
+    search_frame = false;
+    held = "adaptive.max_overhead: the time saved up for searches (" +
+           std::to_string(overhead_credit_ms_) + " ms) does not cover one (" +
+           std::to_string(expected_search_overhead_ms_) + " ms)";
+  }
+  Matcher* const run = search_frame ? search_matcher_.get() : matcher_.get();
   Disparity disparity;
   try {
-    disparity = matcher_->Compute(pair_, current_);
+    disparity = run->Compute(pair_, current_);
     last_good_ = current_;
   } catch (const InvalidArgument&) {
     // A controller may probe a point that breaks a rule between parameters: the frame is served
@@ -220,7 +244,7 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
     if (last_good_.empty()) throw;
     rule_broken = true;
     f.parameters = last_good_;
-    disparity = matcher_->Compute(pair_, last_good_);
+    disparity = run->Compute(pair_, last_good_);
   }
   const Clock::time_point t1 = Clock::now();
   f.matcher_ms = Ms(t0, t1);
@@ -241,8 +265,8 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   if (!right_matcher_) right_matcher_ = matcher_->Clone();
   std::optional<Observation> observation;
   observation.emplace(pair_, std::move(disparity), horopter_,
-                      MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
-  if (!measure || !f.skipped.empty()) f.metrics.clear();
+                      MatchSource{run, f.parameters, right_matcher_.get()});
+  if (!measure || !f.skipped.empty() || searches_) f.metrics.clear();
   if (measure && f.skipped.empty()) {
     // A controller that searches measures its points on the plant; the frame's own map is
     // measured only on the first frame, where the objective's bounds come from.
@@ -265,22 +289,28 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
       if (first && objective_.HasRelativeConstraints()) {
         objective_.ResolveRelativeConstraints(f.metrics, nullptr);
       }
-      if (searches_) {
+      if (searches_ && !held.empty()) {
+        f.skipped = held;
+      } else if (searches_) {
         if (first) plant_->SetObjective(objective_);
         // The decision grid on this frame's search, and now and then a structural neighbour
         // (Controller::AdaptFrame); the frame then runs with the point chosen, a stage-3
         // recompute on the cached search.
         plant_->SetFrame(pair_, f.frame);
-        const Evaluation chosen = controller_->AdaptFrame(*plant_, x_);
-        x_ = chosen.x;
-        current_ = plant_->ToParameters(x_);
-        f.cost = chosen.cost.value;
-        f.metrics = chosen.metrics;
-        if (!chosen.cost.degenerate) {
-          f.parameters = current_;
-          last_good_ = current_;
-          observation.emplace(pair_, matcher_->Compute(pair_, current_), horopter_,
-                              MatchSource{matcher_.get(), f.parameters, right_matcher_.get()});
+        const std::optional<Evaluation> chosen = controller_->AdaptFrame(*plant_, x_);
+        if (chosen) {  // Otherwise the frame keeps the point, measured nowhere.
+          x_ = chosen->x;
+          current_ = plant_->ToParameters(x_);
+          f.cost = chosen->cost.value;
+          f.metrics = chosen->metrics;
+          f.adapted = true;
+          if (!chosen->cost.degenerate) {
+            f.parameters = current_;
+            last_good_ = current_;
+            observation.emplace(pair_, search_matcher_->Compute(pair_, current_), horopter_,
+                                MatchSource{search_matcher_.get(), f.parameters,
+                                            right_matcher_.get()});
+          }
         }
       } else {
         Objective::Cost cost;
@@ -293,8 +323,8 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
         f.cost = cost.value;
         x_ = controller_->Step(cost.value);
         current_ = plant_->ToParameters(x_);
+        f.adapted = true;
       }
-      f.adapted = true;
     }
   }
   // Invalid pixels read NaN, in a map of the frame's own: the matcher's may be shared with its
@@ -307,6 +337,7 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   f.adaptation_ms = measure && f.skipped.empty() ? Ms(t1, t2) : 0.0;
   f.total_ms = Ms(t0, t2);
 
+  if (searches_ && config_.adaptive.max_overhead > 0.0) AccountOverhead(f);
   ++stats_.frames;
   if (f.adapted) ++stats_.adapted;
   if (!f.skipped.empty()) ++stats_.skipped;
@@ -324,6 +355,35 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
   if (f.skipped.empty()) snapshot_metrics_ = f.metrics;
   snapshot_stats_ = stats_;
   return f;
+}
+
+void AdaptiveMatcher::AccountOverhead(const AdaptiveFrame& f) {
+  // What a frame costs without a search: the running mean of such frames, and until there is one
+  // the first frame's matcher run (it always searches).
+  if (!f.adapted) {
+    plain_frame_ms_ = plain_frames_ == 0 ? f.total_ms
+                                         : (1.0 - kEstimateWeight) * plain_frame_ms_ +
+                                               kEstimateWeight * f.total_ms;
+    ++plain_frames_;
+  } else if (plain_frames_ == 0) {
+    plain_frame_ms_ = f.matcher_ms;
+  }
+  // A third of the allowance is held back for what the account does not see (the frames after a
+  // search run slower on the caches it left cold): with all of it granted, the bench rows
+  // OnlineFrame against OpenLoopFrame came out at 1.14-1.16 for a max_overhead of 0.15, with
+  // five sixths at 1.11-1.15.
+  overhead_credit_ms_ += kOverheadShare * config_.adaptive.max_overhead * plain_frame_ms_;
+  if (f.adapted) {
+    // What the search added to the frame.
+    const double overhead = std::max(0.0, f.total_ms - plain_frame_ms_);
+    overhead_credit_ms_ -= overhead;
+    expected_search_overhead_ms_ =
+        expected_search_overhead_ms_ <= 0.0
+            ? overhead
+            : (1.0 - kEstimateWeight) * expected_search_overhead_ms_ + kEstimateWeight * overhead;
+  }
+  // No more than one search's worth saved up, so that a long wait does not buy a burst.
+  overhead_credit_ms_ = std::min(overhead_credit_ms_, expected_search_overhead_ms_);
 }
 
 ParameterSet AdaptiveMatcher::Parameters() const {

@@ -142,6 +142,7 @@ TEST_F(AdaptiveMatcherTest, FastBmSearchesEveryFrameWithTheOnlinePreset) {
   c.matcher = "fast-bm";
   c.parameters = {{"numDisparities", 48}};
   c.adaptive.mode = AdaptiveConfig::Mode::kAdaptive;
+  c.adaptive.max_overhead = 0.0;  // Unbounded: a search on every frame.
   AdaptiveMatcher adaptive(c);
   EXPECT_EQ(adaptive.objective().ToString(), "search-predicted-bad-2");
   // The preset probes blockSize every 10th frame.
@@ -161,6 +162,27 @@ TEST_F(AdaptiveMatcherTest, FastBmSearchesEveryFrameWithTheOnlinePreset) {
     EXPECT_GE(f.adaptation_ms, 0.0);
   }
   EXPECT_EQ(adaptive.Stats().adapted, schedule.frames);
+}
+
+TEST_F(AdaptiveMatcherTest, MaxOverheadHoldsSearchesBackUntilTheirTimeIsSavedUp) {
+  RunConfig c;
+  c.matcher = "fast-bm";
+  c.parameters = {{"numDisparities", 48}};
+  c.adaptive.mode = AdaptiveConfig::Mode::kAdaptive;
+  c.adaptive.max_overhead = 1e-6;  // Next to nothing saved per frame: only the first searches.
+  AdaptiveMatcher adaptive(c);
+  for (int t = 0; t < 6; ++t) {
+    const AdaptiveFrame& f = adaptive.Compute(pair_->left, pair_->right);
+    EXPECT_EQ(f.adapted, t == 0) << "frame " << t;
+    if (t > 0) {
+      EXPECT_THAT(f.skipped, HasSubstr("adaptive.max_overhead")) << "frame " << t;
+      EXPECT_TRUE(f.metrics.empty());
+      EXPECT_EQ(f.parameters, adaptive.Parameters());  // Kept.
+    }
+  }
+  EXPECT_EQ(adaptive.Stats().adapted, 1);
+  c.adaptive.max_overhead = -0.5;
+  EXPECT_THROW(AdaptiveMatcher bad(c), InvalidArgument);
 }
 
 TEST_F(AdaptiveMatcherTest, ATightTimeBudgetSkipsTheStepAndReusesTheParameters) {

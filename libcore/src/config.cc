@@ -30,7 +30,8 @@ const std::vector<std::string> kTopKeys = {
     "seed",       "horopter", "camera",     "scene",              "adaptive"};
 const std::vector<std::string> kBudgetKeys = {"max_evaluations", "time_limit_seconds", "threads"};
 const std::vector<std::string> kCameraKeys = {"focal_px", "baseline_m", "cx", "cy", "doffs_px"};
-const std::vector<std::string> kAdaptiveKeys = {"mode", "frame_budget_ms", "metrics"};
+const std::vector<std::string> kAdaptiveKeys = {"mode", "frame_budget_ms", "max_overhead",
+                                                "metrics"};
 const std::vector<std::string> kActuatorKeys = {"name", "lo", "hi"};
 
 std::string JoinKeys(const std::vector<std::string>& keys) {
@@ -148,6 +149,13 @@ bool AdaptiveConfig::IsValid(std::string* error) const {
     if (error) {
       *error = "key 'adaptive.frame_budget_ms': " + FormatDouble(frame_budget_ms) +
                ": must be >= 0 ms (0 = no budget)";
+    }
+    return false;
+  }
+  if (!(max_overhead >= 0.0) || !std::isfinite(max_overhead)) {
+    if (error) {
+      *error = "key 'adaptive.max_overhead': " + FormatDouble(max_overhead) +
+               ": must be a fraction >= 0 of the matcher's time (0 = no bound)";
     }
     return false;
   }
@@ -335,6 +343,9 @@ RunConfig ParseConfig(const std::string& yaml, const std::string& origin,
     if (a["frame_budget_ms"]) {
       c.adaptive.frame_budget_ms = Number(a["frame_budget_ms"], origin, "adaptive.frame_budget_ms");
     }
+    if (a["max_overhead"]) {
+      c.adaptive.max_overhead = Number(a["max_overhead"], origin, "adaptive.max_overhead");
+    }
     if (a["metrics"]) c.adaptive.metrics = StringList(a["metrics"], origin, "adaptive.metrics");
   }
   if (check) CheckConfig(c, origin);
@@ -507,6 +518,7 @@ std::string FormatConfig(const RunConfig& c) {
   out << YAML::Key << "adaptive" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "mode" << YAML::Value << ToString(c.adaptive.mode);
   out << YAML::Key << "frame_budget_ms" << YAML::Value << FormatDouble(c.adaptive.frame_budget_ms);
+  out << YAML::Key << "max_overhead" << YAML::Value << FormatDouble(c.adaptive.max_overhead);
   if (!c.adaptive.metrics.empty()) {
     out << YAML::Key << "metrics" << YAML::Value << YAML::Flow << c.adaptive.metrics;
   }
@@ -526,7 +538,8 @@ bool operator==(const ActuatorConfig& a, const ActuatorConfig& b) {
 }
 
 bool operator==(const AdaptiveConfig& a, const AdaptiveConfig& b) {
-  return a.mode == b.mode && a.frame_budget_ms == b.frame_budget_ms && a.metrics == b.metrics;
+  return a.mode == b.mode && a.frame_budget_ms == b.frame_budget_ms &&
+         a.max_overhead == b.max_overhead && a.metrics == b.metrics;
 }
 
 bool operator==(const RunConfig& a, const RunConfig& b) {

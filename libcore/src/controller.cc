@@ -25,7 +25,7 @@ void Controller::StartFrames(const Plant& plant) {
   throw InvalidArgument("this controller does not search each frame (SearchesEachFrame() is false)");
 }
 
-Evaluation Controller::AdaptFrame(Plant& plant, const std::vector<double>& x) {
+std::optional<Evaluation> Controller::AdaptFrame(Plant& plant, const std::vector<double>& x) {
   (void)plant;
   (void)x;
   throw InvalidArgument("this controller does not search each frame (SearchesEachFrame() is false)");

@@ -213,4 +213,20 @@ const ConfidenceMap& Observation::Confidence() const {
   return *confidence_;
 }
 
+const cv::Mat& Observation::UndecidedConfidence() const {
+  if (!undecided_confidence_.empty()) return undecided_confidence_;
+  if (!has_source()) {
+    throw InvalidArgument("the undecided map's confidence needs the matcher that produced the "
+                          "disparity, and this observation has none");
+  }
+  const ParameterSet undecided = source_->matcher->Undecided(source_->parameters);
+  const std::unique_ptr<Matcher> matcher = source_->matcher->Clone();
+  Disparity dense = matcher->Compute(*pair_, undecided);
+  dense.roi = disparity_.roi;
+  const Observation o(*pair_, std::move(dense), horopter_,
+                      MatchSource{matcher.get(), undecided, source_->right_matcher});
+  undecided_confidence_ = o.Confidence().probability;
+  return undecided_confidence_;
+}
+
 }  // namespace stereoloop

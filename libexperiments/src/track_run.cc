@@ -259,8 +259,10 @@ std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
       fixed_plant.SetFrame(frame, t);
       FrameResult r;
       Clock::time_point t0 = Clock::now();
-      r.closed = searches ? controller.AdaptFrame(plant, x) : plant.Evaluate(x);
-      if (searches) x = r.closed.x;
+      std::optional<Evaluation> adapted;
+      if (searches) adapted = controller.AdaptFrame(plant, x);
+      r.closed = adapted ? std::move(*adapted) : plant.Evaluate(x);  // Kept: measured here.
+      x = r.closed.x;
       r.closed_ms = ms(t0);
       t0 = Clock::now();
       r.fixed = fixed_plant.Evaluate(x0);

@@ -22,8 +22,8 @@ void DeclareFrameSearch(OptionBinder& b, FrameSearchOptions& o) {
   b.Add("period", &o.period, "frames between decision searches, >= 1 (1 = every frame)")
       .AtLeast(1);
   b.Add("structure_period", &o.structure_period,
-        "frames between probes of a structural neighbour (one lattice step of e.g. blockSize), "
-        ">= 0 (0 = never)")
+        "searches between probes of a structural neighbour (one lattice step of e.g. "
+        "blockSize), >= 0 (0 = never)")
       .AtLeast(0);
   b.Add("hysteresis", &o.hysteresis,
         "how much lower a structural neighbour's best cost must be to move there [cost units], "
@@ -170,16 +170,21 @@ int FrameSearchController::FrameEvaluations(const Plant& plant) const {
 void FrameSearchController::StartFrames(const Plant& plant) {
   (void)plant;
   frames_ = 0;
+  searches_ = 0;
   probes_ = 0;
 }
 
-Evaluation FrameSearchController::AdaptFrame(Plant& plant, const std::vector<double>& x) {
-  const int frame = frames_++;
-  const bool search = frame % options_.period == 0;
+bool FrameSearchController::SearchesNextFrame() const { return frames_ % options_.period == 0; }
+
+std::optional<Evaluation> FrameSearchController::AdaptFrame(Plant& plant,
+                                                           const std::vector<double>& x) {
+  const bool search = SearchesNextFrame();
+  ++frames_;
+  if (!search) return std::nullopt;
+  // Every structure_period-th search also probes a structural neighbour.
   const bool probe = options_.structure_period > 0 &&
-                     frame % options_.structure_period == options_.structure_period - 1;
+                     searches_++ % options_.structure_period == options_.structure_period - 1;
   const std::vector<double> here = plant.Snap(x);
-  if (!search && !probe) return plant.Evaluate(here);
   const std::vector<Evaluation> at_here = plant.EvaluateBatch(DecisionGrid(plant, here));
   const Evaluation* best = Best(at_here);
   if (best == nullptr) return plant.Evaluate(here);  // Budget spent: throws BudgetExhausted.

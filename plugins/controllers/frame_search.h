@@ -1,8 +1,10 @@
 // The frame-search controller: online adaptation that searches on every frame. On a frame it
 // measures a grid over the decision axes (Plant::IsDecisionAxis: with fast-bm, uniquenessRatio
 // and textureThreshold, decided on the frame's one search in one batch) at the current
-// structural point and runs the frame with the grid's best point. Every `structure_period`
-// frames it also measures the same grid one lattice step away on one structural axis (blockSize,
+// structural point and runs the frame with the grid's best point; with `period` > 1 only every
+// period-th frame searches, and the frames between keep the point and measure nothing. Every
+// `structure_period`-th search also measures the same grid one lattice step away on one
+// structural axis (blockSize,
 // preFilterCap: a search of its own), cycling through the axes and both directions, and moves
 // there when that is better by more than `hysteresis`: structural parameters move at most one
 // step per probe and do not chatter between two values of nearly the same cost.
@@ -13,6 +15,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,7 +30,8 @@ struct FrameSearchOptions {
   // Frames between two decision searches, >= 1 (1 = every frame); the frames between run with
   // the last point found, at the matcher's own cost.
   int period = 1;
-  // Frames between two structural probes, >= 0 (0 = the structure stays at the start).
+  // Searches between two structural probes, >= 0 (0 = the structure stays at the start): the
+  // probe is made on a frame that searches, whose search it shares.
   int structure_period = 10;
   // How much lower [cost units] a structural neighbour's best cost must be to move there, >= 0.
   double hysteresis = 0.25;
@@ -44,7 +48,8 @@ class FrameSearchController : public ControllerWithOptions<FrameSearchOptions> {
 
   bool SearchesEachFrame() const override { return true; }
   void StartFrames(const Plant& plant) override;
-  Evaluation AdaptFrame(Plant& plant, const std::vector<double>& x) override;
+  std::optional<Evaluation> AdaptFrame(Plant& plant, const std::vector<double>& x) override;
+  bool SearchesNextFrame() const override;
   int FrameEvaluations(const Plant& plant) const override;
 
   // The decision grid at `x` (snapped): `x` first, then the grid in raster order (last decision
@@ -53,7 +58,8 @@ class FrameSearchController : public ControllerWithOptions<FrameSearchOptions> {
                                                 const std::vector<double>& x) const;
 
  private:
-  int frames_ = 0;  // Frames adapted since StartFrames.
+  int frames_ = 0;    // Frames adapted since StartFrames.
+  int searches_ = 0;  // Of those, the frames searched.
   int probes_ = 0;  // Structural probes made: which axis and direction is next.
 };
 

@@ -77,7 +77,9 @@ TEST_F(FrameSearchTest, FramesMoveTheStructureByOneStepAtMostAndWithinTheirBound
     for (int t = 0; t < schedule.frames; ++t) {
       plant->SetFrame(frames[static_cast<std::size_t>(t)], t);
       const int before = plant->evaluations();
-      const Evaluation e = c.AdaptFrame(*plant, x);
+      const std::optional<Evaluation> adapted = c.AdaptFrame(*plant, x);
+      ASSERT_TRUE(adapted.has_value()) << "period 1: a search on every frame";
+      const Evaluation& e = *adapted;
       EXPECT_LE(plant->evaluations() - before, c.FrameEvaluations(*plant)) << "frame " << t;
       const double was = plant->ToParameters(x).at("blockSize");
       const double now = e.actuators.at("blockSize");

@@ -17,19 +17,6 @@
 namespace stereoloop::metrics {
 namespace {
 
-// P of the undecided map (CV_32FC1, 0 where that map has no pixel) of the observation's run.
-cv::Mat UndecidedConfidence(const Observation& observation) {
-  const MatchSource& source = *observation.source();
-  const ParameterSet undecided = source.matcher->Undecided(source.parameters);
-  // A clone shares fast-bm's stage cache: the undecided map is stage 3 alone.
-  const std::unique_ptr<Matcher> matcher = source.matcher->Clone();
-  Disparity dense = matcher->Compute(observation.pair(), undecided);
-  dense.roi = observation.disparity().roi;
-  const Observation o(observation.pair(), std::move(dense), observation.horopter(),
-                      MatchSource{matcher.get(), undecided, source.right_matcher});
-  return o.Confidence().probability;
-}
-
 double RoiArea(const Observation& observation) {
   return static_cast<double>(observation.EvaluationRegion().area());
 }
@@ -54,7 +41,7 @@ class SearchPredicted : public Metric {
   }
 
   MetricValue Evaluate(const Observation& observation) const override {
-    const cv::Mat p = UndecidedConfidence(observation);
+    const cv::Mat p = observation.UndecidedConfidence();
     const cv::Mat& valid = observation.ValidMask();
     cv::Mat kept;
     p.copyTo(kept, valid);
@@ -64,7 +51,7 @@ class SearchPredicted : public Metric {
   std::optional<MaskedSums> Decompose(const Observation& observation) const override {
     MaskedSums out;
     cv::Mat p;
-    UndecidedConfidence(observation).convertTo(p, CV_64FC1);
+    observation.UndecidedConfidence().convertTo(p, CV_64FC1);
     out.terms = {p};
     const double roi = RoiArea(observation);
     out.finish = [roi](const std::vector<double>& sums, double valid_count) {

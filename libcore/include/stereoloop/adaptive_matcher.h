@@ -78,7 +78,9 @@ struct AdaptiveFrame {
 struct AdaptiveStats {
   int frames = 0;
   int adapted = 0;  // Frames after which the controller stepped.
-  int skipped = 0;  // Frames whose measurement was skipped for the time budget.
+  // Frames whose measurement was skipped for the time budget (adaptive.frame_budget_ms), or whose
+  // search waited for adaptive.max_overhead's account.
+  int skipped = 0;
   double mean_total_ms = 0.0;
   double expected_adaptation_ms = 0.0;  // Running estimate the budget decision uses.
 };
@@ -123,10 +125,15 @@ class AdaptiveMatcher {
   void Start();
   const cv::Mat& Grey(const cv::Mat& image, cv::Mat* buffer, const char* which) const;
   void Measure(const Observation& observation, AdaptiveFrame* frame);
+  // Books frame `f` in adaptive.max_overhead's account (before stats_ counts it).
+  void AccountOverhead(const AdaptiveFrame& f);
 
   RunConfig config_;
   std::unique_ptr<Matcher> matcher_;
   std::unique_ptr<Matcher> right_matcher_;  // A clone of matcher_ for the right view's runs.
+  // With a searching controller: a clone of the plant's matcher (sharing its caches and its
+  // cost right view) that runs the frames the controller searches.
+  std::unique_ptr<Matcher> search_matcher_;
   std::vector<Actuator> actuators_;
   Objective objective_;
   Objective initial_objective_;  // As configured (relative constraints unresolved).
@@ -152,6 +159,12 @@ class AdaptiveMatcher {
   AdaptiveFrame frame_;
   AdaptiveStats stats_;
   double sum_total_ms_ = 0.0;
+  // adaptive.max_overhead's account (searching controllers): a frame's time without a search
+  // [ms, running mean], the time saved up for searches [ms], and what one adds [ms, running mean].
+  double plain_frame_ms_ = 0.0;
+  int plain_frames_ = 0;  // Frames without a search so far.
+  double overhead_credit_ms_ = 0.0;
+  double expected_search_overhead_ms_ = 0.0;
 
   mutable std::mutex snapshot_mutex_;
   ParameterSet snapshot_parameters_;

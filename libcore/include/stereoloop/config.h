@@ -17,7 +17,7 @@
 //   horopter: {dmin_px: 20, dmax_px: 60}        (or {zmin_m: 0.7, zmax_m: 1.5})
 //   camera: {focal_px: 500, baseline_m: 0.1, cx: 160, cy: 120, doffs_px: 0}
 //   scene: synthetic
-//   adaptive: {mode: adaptive, frame_budget_ms: 0}
+//   adaptive: {mode: adaptive, frame_budget_ms: 0, max_overhead: 0.15}
 //
 // Every key but `matcher` is optional; a key that is absent leaves the reader's default. Unknown
 // keys and bad values are rejected with the file, the key and the reason.
@@ -57,6 +57,12 @@ struct AdaptiveConfig {
   // adaptation time would exceed it, the frame's metrics and controller step are skipped and the
   // parameters are reused.
   double frame_budget_ms = 0.0;
+  // For controllers that search on frames (Controller::SearchesEachFrame, e.g. frame-search):
+  // the most the searches may add to the matcher's time, as a fraction of it on average, >= 0;
+  // 0 = no bound. A search runs only when the time saved up (this fraction of every frame's
+  // matcher time, less what the searches took) covers the expected cost of one; the frames
+  // between keep their parameters at the matcher's own cost.
+  double max_overhead = 0.15;
   // Metrics reported per frame besides the objective's (registered names).
   std::vector<std::string> metrics;
 

@@ -67,8 +67,13 @@ class Controller {
   virtual void StartFrames(const Plant& plant);
   // `plant` is set to the frame (Plant::BeginFrame: no memo) with a budget of at least
   // FrameEvaluations(plant) measurements; `x` is the snapped point the frame before ran with (the
-  // start on the first). Returns the evaluation, on this frame, of the point it runs with.
-  virtual Evaluation AdaptFrame(Plant& plant, const std::vector<double>& x);
+  // start on the first). Returns the evaluation, on this frame, of the point it runs with; or
+  // nothing when this frame keeps `x` without measuring anything (a search every few frames).
+  virtual std::optional<Evaluation> AdaptFrame(Plant& plant, const std::vector<double>& x);
+  // Whether the next AdaptFrame measures (searches) rather than keeping its point: a caller that
+  // needs nothing measured otherwise runs such frames at the matcher's own cost (AdaptiveMatcher
+  // then skips the cost features' right view).
+  virtual bool SearchesNextFrame() const { return true; }
   // The most measurements AdaptFrame takes on one frame of `plant`.
   virtual int FrameEvaluations(const Plant& plant) const;
 };

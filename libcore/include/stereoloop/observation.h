@@ -73,6 +73,12 @@ class Observation {
   // (stereoloop/confidence_model.h), computed once. Needs a source whose matcher has a
   // confidence family; throws InvalidArgument otherwise and IoError for a bad model file.
   const ConfidenceMap& Confidence() const;
+  // The confidence of the source's undecided map (Matcher::Undecided: the same search with no
+  // decision test applied), CV_32FC1, 0 where that map has no pixel: one value per pixel of the
+  // search, the same whatever the decision parameters. Computed once (on a Clone() of the source
+  // matcher, which for fast-bm shares its stage cache); needs a source whose matcher has batch
+  // decisions and a confidence family, and throws InvalidArgument otherwise.
+  const cv::Mat& UndecidedConfidence() const;
 
  private:
   const StereoPair* pair_;
@@ -81,6 +87,7 @@ class Observation {
   std::optional<MatchSource> source_;
   mutable std::optional<Disparity> right_disparity_;
   mutable std::optional<ConfidenceMap> confidence_;
+  mutable cv::Mat undecided_confidence_;
   mutable cv::Mat valid_mask_, depth_, points_, horopter_mask_, gt_mask_;
 };
 
