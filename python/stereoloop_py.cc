@@ -530,7 +530,8 @@ RunConfig AdaptiveConfigFrom(const py::object& config, const std::string& matche
                              const std::string& controller,
                              const std::map<std::string, std::string>& options,
                              const py::object& horopter, const std::string& mode,
-                             double frame_budget_ms, const std::vector<std::string>& metrics) {
+                             double frame_budget_ms, double max_overhead,
+                             const std::vector<std::string>& metrics) {
   LoadDefaultPluginModules();
   if (!config.is_none()) return ReadConfig(config.cast<std::string>());
   RunConfig c;
@@ -553,6 +554,7 @@ RunConfig AdaptiveConfigFrom(const py::object& config, const std::string& matche
     throw InvalidArgument("mode '" + mode + "': must be 'adaptive' or 'fixed'");
   }
   c.adaptive.frame_budget_ms = frame_budget_ms;
+  c.adaptive.max_overhead = max_overhead;
   c.adaptive.metrics = metrics;
   return c;
 }
@@ -783,16 +785,17 @@ PYBIND11_MODULE(stereoloop, m) {
                        const std::string& controller,
                        const std::map<std::string, std::string>& options,
                        const py::object& horopter, const std::string& mode, double frame_budget_ms,
-                       const std::vector<std::string>& metrics) {
-             return std::make_unique<AdaptiveMatcher>(
-                 AdaptiveConfigFrom(config, matcher, parameters, actuators, objective, constraints,
-                                    controller, options, horopter, mode, frame_budget_ms, metrics));
+                       double max_overhead, const std::vector<std::string>& metrics) {
+             return std::make_unique<AdaptiveMatcher>(AdaptiveConfigFrom(
+                 config, matcher, parameters, actuators, objective, constraints, controller,
+                 options, horopter, mode, frame_budget_ms, max_overhead, metrics));
            }),
            "config"_a = py::none(), "matcher"_a = "opencv-bm", "parameters"_a = py::dict(),
            "actuators"_a = py::none(), "objective"_a = "",
            "constraints"_a = std::vector<std::string>{}, "controller"_a = "",
            "options"_a = std::map<std::string, std::string>{}, "horopter"_a = py::none(),
            "mode"_a = "adaptive", "frame_budget_ms"_a = 0.0,
+           "max_overhead"_a = AdaptiveConfig().max_overhead,
            "metrics"_a = std::vector<std::string>{},
            "From a config file (config='best_config.yaml') or from keyword arguments.")
       .def(

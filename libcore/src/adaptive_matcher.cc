@@ -292,11 +292,21 @@ const AdaptiveFrame& AdaptiveMatcher::Compute(const cv::Mat& left, const cv::Mat
       if (searches_ && !held.empty()) {
         f.skipped = held;
       } else if (searches_) {
-        if (first) plant_->SetObjective(objective_);
+        plant_->SetFrame(pair_, f.frame);
+        if (first) {
+          plant_->SetObjective(objective_);
+        } else if (initial_objective_.HasRelativeConstraints()) {
+          // Bounds relative to the start come from the start point on this very frame, as
+          // `track` sets them: no more (predicted) outliers than the fixed parameters would give
+          // now, however the light has changed since the first frame.
+          const Evaluation start = plant_->Evaluate(plant_->DefaultPoint());
+          objective_ = initial_objective_;
+          objective_.ResolveRelativeConstraints(start.metrics, nullptr);
+          plant_->SetObjective(objective_);
+        }
         // The decision grid on this frame's search, and now and then a structural neighbour
         // (Controller::AdaptFrame); the frame then runs with the point chosen, a stage-3
         // recompute on the cached search.
-        plant_->SetFrame(pair_, f.frame);
         const std::optional<Evaluation> chosen = controller_->AdaptFrame(*plant_, x_);
         if (chosen) {  // Otherwise the frame keeps the point, measured nowhere.
           x_ = chosen->x;

@@ -302,6 +302,7 @@ Loop BuildLoop(LoopRequest request, const StereoPair& pair, const std::optional<
     if (request.penalty_weight) loop.objective.set_penalty_weight(*request.penalty_weight);
     loop.plant = make_plant();
   }
+  loop.relative_objective = loop.objective;
   if (loop.objective.HasRelativeConstraints()) {
     // Bounds relative to the start ("predicted-err-2<=start"): one measurement of their metrics
     // at the start point, outside the budget, on a plant of its own, as for the voxel count.

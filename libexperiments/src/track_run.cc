@@ -258,15 +258,24 @@ std::vector<FrameResult> RunFrames(const TrackOptions& options, TrackPlan& plan,
       plant.SetFrame(frame, t);
       fixed_plant.SetFrame(frame, t);
       FrameResult r;
+      // The open loop first: a controller that searches each frame has its bounds relative to
+      // the start ("search-predicted-err-2<=start") set from the start point on this very frame,
+      // so that "no more predicted outliers than the fixed parameters" holds frame by frame as
+      // the light changes.
       Clock::time_point t0 = Clock::now();
+      r.fixed = fixed_plant.Evaluate(x0);
+      r.fixed_ms = ms(t0);
+      if (searches && plan.loop.relative_objective.HasRelativeConstraints()) {
+        Objective resolved = plan.loop.relative_objective;
+        resolved.ResolveRelativeConstraints(r.fixed.metrics, nullptr);
+        plant.SetObjective(std::move(resolved));
+      }
+      t0 = Clock::now();
       std::optional<Evaluation> adapted;
       if (searches) adapted = controller.AdaptFrame(plant, x);
       r.closed = adapted ? std::move(*adapted) : plant.Evaluate(x);  // Kept: measured here.
       x = r.closed.x;
       r.closed_ms = ms(t0);
-      t0 = Clock::now();
-      r.fixed = fixed_plant.Evaluate(x0);
-      r.fixed_ms = ms(t0);
       if (!searches && t + 1 < frame_count) x = controller.Step(r.closed.cost.value);
       results.push_back(std::move(r));
       if (progress) progress->Advance();

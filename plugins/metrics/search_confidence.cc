@@ -21,7 +21,7 @@ double RoiArea(const Observation& observation) {
   return static_cast<double>(observation.EvaluationRegion().area());
 }
 
-enum class Kind { kBad, kErr };
+enum class Kind { kBad, kErr, kWrong };
 
 template <Kind kKind>
 class SearchPredicted : public Metric {
@@ -62,10 +62,11 @@ class SearchPredicted : public Metric {
 
  private:
   // `good`: sum of P over the valid ROI pixels; `valid`: their count; `roi`: the ROI's area.
+  // bad: the ROI missing or wrong; err: the returned pixels wrong; wrong: the ROI wrong.
   static MetricValue Finish(double good, double valid, double roi) {
-    if (kKind == Kind::kBad) {
+    if (kKind == Kind::kBad || kKind == Kind::kWrong) {
       if (roi == 0) return MetricValue::Undefined("empty evaluation ROI");
-      return MetricValue::Of(100.0 * (roi - good) / roi);
+      return MetricValue::Of(100.0 * (kKind == Kind::kBad ? roi - good : valid - good) / roi);
     }
     if (valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
     return MetricValue::Of(100.0 * (valid - good) / valid);
@@ -74,6 +75,7 @@ class SearchPredicted : public Metric {
 
 using SearchPredictedBad2 = SearchPredicted<Kind::kBad>;
 using SearchPredictedErr2 = SearchPredicted<Kind::kErr>;
+using SearchPredictedWrong2 = SearchPredicted<Kind::kWrong>;
 
 }  // namespace
 }  // namespace stereoloop::metrics
@@ -86,3 +88,8 @@ STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::SearchPredictedErr2, "search-pre
                            "predicted-err-2 with each pixel's confidence taken on the undecided "
                            "map of its search (fast-bm): 100 * sum (1 - P) / |V| [%, minimise; "
                            "GT-free]")
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::SearchPredictedWrong2, "search-predicted-wrong-2",
+                           "Predicted share of the ROI returned but off by > 2 px, from the "
+                           "undecided map's confidence (fast-bm): 100 * sum (1 - P) / |ROI| [%, "
+                           "minimise; GT-free]; with search-predicted-bad-2 + L * this, a pixel is "
+                           "worth returning when P > L / (1 + L)")

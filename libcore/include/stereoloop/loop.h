@@ -112,6 +112,10 @@ struct Loop {
   // For the default objective: how its constraint was set, in words (for reports and JSON).
   std::string objective_note;
   std::optional<double> start_voxel_count;  // Measured for the default objective.
+  // The objective as given, its bounds relative to the start unresolved ("predicted-err-2<=start"):
+  // what a loop that resolves them again on every frame starts from. Equal to `objective` when
+  // it has none.
+  Objective relative_objective;
   std::vector<std::string> extra_metrics;   // Ground-truth metrics recorded besides the cost.
   std::unique_ptr<MatcherPlant> plant;
 };
