@@ -92,7 +92,7 @@ Json PluginsJson() {
     out["controllers"].push_back({{"name", e.name},
                                   {"help", e.help},
                                   {"origin", e.origin},
-                                  {"online", controller->SupportsOnline()},
+                                  {"online", controller->SupportsOnline() || controller->SearchesEachFrame()},
                                   {"options", options}});
   }
   return out;
@@ -134,7 +134,10 @@ void PrintText(std::ostream& out) {
   for (const auto& e : ControllerRegistry::Instance().Entries()) {
     const auto controller = e.factory();
     out << "  " << Pad(e.name, 16)
-        << Pad(controller->SupportsOnline() ? "[offline, online]" : "[offline]", 20) << e.help
+        << Pad(controller->SupportsOnline() || controller->SearchesEachFrame() ? "[offline, online]"
+                                                                              : "[offline]",
+               20)
+        << e.help
         << OriginSuffix(e.origin) << "\n";
     for (const auto& o : controller->OptionList()) {
       out << "      " << Pad(o.name, 20) << Pad("default " + o.default_value, 20) << o.help << "\n";

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Study 7: online adaptation at frame rate. Does the per-frame search lower the outliers?
 
-Usage: experiments/online/run.py [--out DIR] [--frames N] [--quick]
+Usage: experiments/online/run.py [--out DIR] [--frames N] [--quick] [--scenes test|tuning]
+                                 [--options K=V,...] [--strategies A,B,...]
 
 Sequences are made from real pairs with ground truth by photometric schedules (`stereoloop
 track --schedule`): an exposure ramp, a sudden gain step, a drifting right/left gain mismatch
@@ -14,9 +15,10 @@ ground truth (gt-bad-2, gt-density, gt-err-2):
   open loop     fixed parameters: OpenCV's defaults, the start point of every loop;
   frame-search  `stereoloop track` with no loop flags, i.e. fast-bm's online preset bm-online: on
                 every frame a 9 x 9 grid of uniquenessRatio x textureThreshold decided in one batch
-                on the frame's search, blockSize probed one step away every tenth search, minimising
+                on the frame's search, every tenth search also the same grid with blockSize one
+                step away, minimising
                 search-predicted-bad-2 subject to search-predicted-err-2 no higher than at the
-                start on the first frame;
+                start point on the same frame;
   online es p8  `stereoloop track --preset p8-voxels`: extremum seeking on uniquenessRatio, one
                 matcher run per frame, minimising the p8 entropy (the paper's loop);
   re-tune       per frame, `tune`'s default loop for fast-bm from scratch (preset
@@ -32,9 +34,7 @@ panel per schedule). Needs the Python module (build/python).
 import argparse
 import csv
 import json
-import math
 import os
-import statistics
 import subprocess
 import sys
 import time
@@ -45,11 +45,17 @@ BUILD = os.environ.get("BUILD_DIR", os.path.join(ROOT, "build"))
 BIN = os.path.join(BUILD, "bin", "stereoloop")
 sys.path.insert(0, os.path.join(BUILD, "python"))
 sys.path.insert(0, os.path.join(ROOT, "experiments", "confidence"))
+sys.path.insert(0, os.path.join(ROOT, "experiments", "illumination"))
 import stereoloop  # noqa: E402
 from scenes import SCENES as ALL_SCENES, TEST  # noqa: E402
+# Study 4's helpers: atomic writes, means over defined values, number cells.
+from run import fmt, mean, write_atomically  # noqa: E402
 
 SCENES = TEST[:3]
 QUICK_SCENES = SCENES[:1]
+# Scenes for choosing frame-search's defaults (--scenes tuning): four of the confidence study's
+# training scenes (FIT + CALIBRATION), never the test scenes above.
+TUNING_SCENES = ["teddy", "Aloe", "Monopoly", "Bowling1"]
 SCHEDULES = {
     "exposure ramp 1 -> 0.3": "exposure=1:0.3,noise=2",
     "gain step x0.4 at mid-sequence": "step={mid}:0.4,noise=2",
@@ -61,13 +67,6 @@ GT = ["gt-bad-2", "gt-density", "gt-err-2"]
 MATCHER = "fast-bm"
 # The slack on gt-err-2 within which a strategy still counts as "no more outliers" [points].
 ERR_SLACK = 0.25
-
-
-def write_atomically(path, text):
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def schedule_text(name, frames):
@@ -93,7 +92,7 @@ def run_track(out, folder, ndisp, schedule, loop_flags):
             result["ms_per_frame"], result["controller"])
 
 
-def run_sequence(out_dir, scene, schedule_name, frames, budget):
+def run_sequence(out_dir, scene, schedule_name, frames, budget, options, strategies):
     path = os.path.join(out_dir, "runs", f"{scene}--{schedule_name.split()[0]}.json")
     if os.path.exists(path):
         with open(path) as f:
@@ -102,53 +101,49 @@ def run_sequence(out_dir, scene, schedule_name, frames, budget):
     schedule = schedule_text(schedule_name, frames)
     tracks = os.path.join(out_dir, "track", scene, schedule_name.split()[0])
     result = {"scene": scene, "schedule": schedule, "ms_per_frame": {}}
+    # No loop flags: fast-bm's online preset; --option text adjusts it key by key.
+    flags = [] if not options else ["--preset", "bm-online"] + [
+        f for o in options.split(",") for f in ("--option", o)]
     closed, fixed, ms, controller = run_track(os.path.join(tracks, "online"), folder, ndisp,
-                                              schedule, [])
-    assert controller == "frame-search", controller  # fast-bm's online preset.
+                                              schedule, flags)
+    assert controller == "frame-search", controller
     result["frame-search"], result["open loop"] = closed, fixed
     result["ms_per_frame"]["frame-search"] = ms["closed_loop"]
     result["ms_per_frame"]["open loop"] = ms["open_loop"]
-    closed, _, ms, _ = run_track(os.path.join(tracks, "es"), folder, ndisp, schedule,
-                                 ["--preset", "p8-voxels"])
-    result["online es p8"] = closed
-    result["ms_per_frame"]["online es p8"] = ms["closed_loop"]
-    base = stereoloop.load_scene(os.path.join(DATA, folder))
-    result["re-tune"] = []
-    start = time.time()
-    for t in range(frames):
-        r = stereoloop.tune(base.frame(schedule, t), matcher=MATCHER,
-                            parameters={"numDisparities": ndisp}, preset="bm-expected-error",
-                            budget=budget, threads=1)
-        result["re-tune"].append({g: r["metrics"].get(g) for g in GT})
-    result["ms_per_frame"]["re-tune"] = 1000.0 * (time.time() - start) / frames
+    if "online es p8" in strategies:
+        closed, _, ms, _ = run_track(os.path.join(tracks, "es"), folder, ndisp, schedule,
+                                     ["--preset", "p8-voxels"])
+        result["online es p8"] = closed
+        result["ms_per_frame"]["online es p8"] = ms["closed_loop"]
+    if "re-tune" in strategies:
+        base = stereoloop.load_scene(os.path.join(DATA, folder))
+        result["re-tune"] = []
+        start = time.time()
+        for t in range(frames):
+            r = stereoloop.tune(base.frame(schedule, t), matcher=MATCHER,
+                                parameters={"numDisparities": ndisp}, preset="bm-expected-error",
+                                budget=budget, threads=1)
+            result["re-tune"].append({g: r["metrics"].get(g) for g in GT})
+        result["ms_per_frame"]["re-tune"] = 1000.0 * (time.time() - start) / frames
     os.makedirs(os.path.dirname(path), exist_ok=True)
     write_atomically(path, json.dumps(result, indent=1))
     return result
-
-
-def mean(values):
-    values = [v for v in values if v is not None and math.isfinite(v)]
-    return statistics.mean(values) if values else None
-
-
-def fmt(v, digits=2):
-    return "n/a" if v is None else f"{v:.{digits}f}"
 
 
 def sequence_means(r, strategy):
     return {g: mean([f[g] for f in r[strategy]]) for g in GT}
 
 
-def report(runs, scenes, frames, budget):
+def report(runs, scenes, frames, budget, strategies):
     lines = [f"Frames per sequence: {frames}; scenes: {', '.join(scenes)} (test scenes of the "
              f"confidence study); matcher {MATCHER}; re-tune budget {budget}.", "",
              "Mean over frames, per sequence: gt-bad-2 [%] (gt-density [%], gt-err-2 [%]). Lower "
              "gt-bad-2 is better.", "",
-             "| scene | schedule | " + " | ".join(STRATEGIES) + " |",
-             "|---|---|" + "---:|" * len(STRATEGIES)]
+             "| scene | schedule | " + " | ".join(strategies) + " |",
+             "|---|---|" + "---:|" * len(strategies)]
     for r in runs:
         cells = []
-        for s in STRATEGIES:
+        for s in strategies:
             m = sequence_means(r, s)
             cells.append(f"{fmt(m['gt-bad-2'])} ({fmt(m['gt-density'], 1)}, "
                          f"{fmt(m['gt-err-2'], 1)})")
@@ -157,7 +152,7 @@ def report(runs, scenes, frames, budget):
               "| sequences with lower gt-bad-2 than the open loop | of those, gt-err-2 no higher "
               f"(+{ERR_SLACK} points) | ms per frame (mean over sequences) |",
               "|---|---:|---:|---:|---:|---:|---:|"]
-    for s in STRATEGIES:
+    for s in strategies:
         per = [sequence_means(r, s) for r in runs]
         opens = [sequence_means(r, "open loop") for r in runs]
         better = [m["gt-bad-2"] < o["gt-bad-2"] for m, o in zip(per, opens)]
@@ -171,7 +166,7 @@ def report(runs, scenes, frames, budget):
     return "\n".join(lines) + "\n"
 
 
-def plot(runs, path):
+def plot(runs, path, strategies):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -179,7 +174,7 @@ def plot(runs, path):
     fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 4), sharey=True)
     for ax, name in zip(axes, names):
         mine = [r for r in runs if r["schedule_name"] == name]
-        for s, style in zip(STRATEGIES, ["k--", "C0-", "C1-", "C2-"]):
+        for s, style in zip(strategies, ["k--", "C0-", "C1-", "C2-"]):
             n = min(len(r[s]) for r in mine)
             ys = [mean([r[s][t]["gt-bad-2"] for r in mine]) for t in range(n)]
             ax.plot(range(n), ys, style, label=s)
@@ -198,14 +193,25 @@ def main():
     ap.add_argument("--frames", type=int, default=15)
     ap.add_argument("--budget", type=int, default=60, help="re-tune's evaluations per frame")
     ap.add_argument("--quick", action="store_true", help="one scene, 6 frames")
+    ap.add_argument("--scenes", choices=["test", "tuning"], default="test",
+                    help="the study's test scenes, or the training scenes frame-search's "
+                         "defaults were chosen on")
+    ap.add_argument("--options", default="",
+                    help="frame-search options over bm-online's, e.g. structure_period=1")
+    ap.add_argument("--strategies", default=",".join(STRATEGIES),
+                    help="comma-separated subset of: " + ", ".join(STRATEGIES))
     args = ap.parse_args()
-    scenes = QUICK_SCENES if args.quick else SCENES
+    strategies = [s for s in STRATEGIES if s in args.strategies.split(",")]
+    for needed in ("open loop", "frame-search"):
+        if needed not in strategies:
+            sys.exit(f"--strategies must include '{needed}'")
+    scenes = QUICK_SCENES if args.quick else SCENES if args.scenes == "test" else TUNING_SCENES
     frames = 6 if args.quick else args.frames
     jobs = [(s, n) for s in scenes for n in SCHEDULES]
     tty = sys.stderr.isatty()
     start, runs = time.time(), []
     for i, (scene, name) in enumerate(jobs):
-        r = run_sequence(args.out, scene, name, frames, args.budget)
+        r = run_sequence(args.out, scene, name, frames, args.budget, args.options, strategies)
         r["schedule_name"] = name
         runs.append(r)
         if tty:
@@ -214,11 +220,13 @@ def main():
             sys.stderr.flush()
     if tty:
         sys.stderr.write("\n")
-    text = report(runs, scenes, frames, args.budget)
+    text = report(runs, scenes, frames, args.budget, strategies)
+    if args.options:
+        text = f"frame-search options over bm-online's: {args.options}\n\n" + text
     os.makedirs(args.out, exist_ok=True)
     write_atomically(os.path.join(args.out, "report.md"), text)
     write_atomically(os.path.join(args.out, "study.json"), json.dumps(runs, indent=1))
-    plot(runs, os.path.join(args.out, "online.png"))
+    plot(runs, os.path.join(args.out, "online.png"), strategies)
     print(text)
 
 

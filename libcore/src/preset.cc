@@ -60,8 +60,8 @@ std::vector<Preset> BuiltInPresets() {
        "track's and AdaptiveMatcher's loop for fast-bm (Study 7, docs/results.md): "
        "frame-search on every frame over uniquenessRatio 0..50 and textureThreshold 0..20, "
        "decided in one batch on the frame's search, with blockSize 7..35 probed one step away "
-       "every 10 frames, minimising search-predicted-bad-2 subject to search-predicted-err-2 no "
-       "higher than at the start point on the first frame",
+       "every tenth search, minimising search-predicted-bad-2 subject to search-predicted-err-2 no "
+       "higher than at the start point on the same frame",
        {"uniquenessRatio=0:50", "textureThreshold=0:20", "blockSize=7:35"},
        "search-predicted-bad-2",
        {"search-predicted-err-2<=start"},
@@ -124,10 +124,14 @@ Preset FindPreset(const std::string& name) {
   throw NotFound("unknown preset '" + name + "' (known: " + known + ")");
 }
 
-bool RecommendedPreset(const std::string& matcher, Preset* preset) {
+namespace {
+
+// The first preset whose list `field` names `matcher`.
+bool PresetListing(const std::string& matcher, std::vector<std::string> Preset::*field,
+                   Preset* preset) {
   for (const auto& p : Presets()) {
-    if (std::find(p.recommended_for.begin(), p.recommended_for.end(), matcher) !=
-        p.recommended_for.end()) {
+    const std::vector<std::string>& names = p.*field;
+    if (std::find(names.begin(), names.end(), matcher) != names.end()) {
       if (preset) *preset = p;
       return true;
     }
@@ -135,15 +139,14 @@ bool RecommendedPreset(const std::string& matcher, Preset* preset) {
   return false;
 }
 
+}  // namespace
+
+bool RecommendedPreset(const std::string& matcher, Preset* preset) {
+  return PresetListing(matcher, &Preset::recommended_for, preset);
+}
+
 bool RecommendedOnlinePreset(const std::string& matcher, Preset* preset) {
-  for (const auto& p : Presets()) {
-    if (std::find(p.recommended_online_for.begin(), p.recommended_online_for.end(), matcher) !=
-        p.recommended_online_for.end()) {
-      if (preset) *preset = p;
-      return true;
-    }
-  }
-  return false;
+  return PresetListing(matcher, &Preset::recommended_online_for, preset);
 }
 
 void AddPreset(Preset preset) {

@@ -284,6 +284,6 @@ Summary FrameSearchController::Minimize(Plant& plant, const MinimizeOptions& opt
 STEREOLOOP_REGISTER_CONTROLLER(stereoloop::controllers::FrameSearchController, "frame-search",
                                "Online search on every frame: a grid over the decision axes "
                                "(uniqueness, texture; one batch on the frame's search), and every "
-                               "structure_period frames one structural neighbour, taken when "
+                               "structure_period-th search one structural neighbour, taken when "
                                "better by the hysteresis (options values, period, "
                                "structure_period, hysteresis)")

@@ -40,6 +40,15 @@ Disparity SearchDecisionBatch::Map(int k) const {
   return Decide(*search_, points_[static_cast<std::size_t>(k)]);
 }
 
+Disparity SearchDecisionBatch::Values() const {
+  BmParams undecided = points_.front();
+  undecided.texture_threshold = 0;
+  undecided.uniqueness_ratio = 0;
+  undecided.disp12_max_diff = -1;
+  undecided.speckle_window_size = 0;
+  return Decide(*search_, undecided);
+}
+
 ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
                                         const std::vector<cv::Mat>& terms) const {
   if (!masks_only_) {

@@ -24,6 +24,10 @@ class SearchDecisionBatch final : public DecisionBatch {
   int size() const override { return static_cast<int>(points_.size()); }
   Disparity Map(int k) const override;
   bool MasksOnly() const override { return masks_only_; }
+  // BM's decisions only reject pixels: a valid pixel's value is the search's whatever they are.
+  bool SharesValues() const override { return true; }
+  // The undecided map: no texture or uniqueness test, no check, no filter.
+  Disparity Values() const override;
   ValidSums SumValid(const cv::Rect& region, const std::vector<cv::Mat>& terms) const override;
 
  private:

@@ -35,6 +35,15 @@ class DecisionBatch {
   // for any k describes all of them but the mask, and SumValid answers.
   virtual bool MasksOnly() const = 0;
 
+  // True when every point's map has the same value wherever it is valid (the decisions only
+  // reject pixels; the left-right check and the speckle filter included): then a point's metrics
+  // that are sums over its valid pixels of fixed per-pixel terms (Metric::Decompose) come from
+  // Values() and the point's mask, whether or not SumValid can make all the masks in one pass.
+  virtual bool SharesValues() const = 0;
+  // Only when SharesValues(): a map holding every point's values at every pixel any point may
+  // flag valid (its own mask is the widest one, every such pixel), for Decompose.
+  virtual Disparity Values() const = 0;
+
   // Only when MasksOnly(): for every point, its valid pixels inside `region` (clipped to the
   // image) and the sums of each of `terms` over those pixels, from one pass over the region for
   // all the points. A term is a map of the image's size, CV_64FC1 (values) or CV_8UC1 (an

@@ -87,10 +87,11 @@ class MatcherPlant : public Plant {
  protected:
   Measurement Measure(const std::vector<double>& snapped) const override;
   // Points that share every parameter outside the matcher's decision parameters
-  // (Matcher::DecisionParameters) are decided in one batch per group: when they differ only in
-  // their masks and every metric is a MaskedSums (Metric::Decompose), all their metrics come from
-  // one pass (DecisionBatch::SumValid); otherwise each point's map is made from the batch and
-  // measured as Measure does. False (measure one by one) when the matcher has no batch
+  // (Matcher::DecisionParameters) are decided in one batch per group: when every metric is a
+  // MaskedSums (Metric::Decompose), all their metrics come from one confidence (or other term)
+  // computation and their masks, in one pass when they differ only in masks
+  // (DecisionBatch::SumValid); otherwise each point's map is made from the batch and measured
+  // as Measure does. False (measure one by one) when the matcher has no batch
   // decisions or no two points share a search.
   bool MeasureBatch(const std::vector<std::vector<double>>& snapped,
                     std::vector<Measurement>* out, std::vector<double>* seconds) const override;
@@ -105,8 +106,9 @@ class MatcherPlant : public Plant {
                     const std::vector<ParameterSet>& params,
                     const std::vector<std::vector<double>>& snapped, std::vector<Measurement>* out,
                     std::vector<double>* seconds) const;
-  // All metrics of the batch's points from one pass, when the batch differs only in masks and
-  // every metric decomposes; false otherwise (nothing written).
+  // All metrics of the batch's points from their masks, when the points share their values
+  // (DecisionBatch::SharesValues) and every metric decomposes: from one pass when they differ
+  // only in masks (SumValid), else from each point's map; false otherwise (nothing written).
   bool MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
                     const std::vector<ParameterSet>& params, std::vector<Measurement>* out) const;
   // The degenerate measurement of a point that has none, for `why`.
