@@ -359,7 +359,11 @@ TEST(TuneCliTest, PluginsListsControllersWithOptions) {
     ASSERT_TRUE(by_name.count(entry.name)) << entry.name;
     const auto& c = by_name[entry.name];
     EXPECT_EQ(c["help"], entry.help);
-    EXPECT_EQ(c["online"].get<bool>(), entry.factory()->SupportsOnline()) << entry.name;
+    // Online: a step per frame, or a search on each frame.
+    const auto controller = entry.factory();
+    EXPECT_EQ(c["online"].get<bool>(),
+              controller->SupportsOnline() || controller->SearchesEachFrame())
+        << entry.name;
     EXPECT_EQ(c["options"].size(), entry.factory()->OptionList().size()) << entry.name;
     for (const auto& o : c["options"]) {
       for (const char* key : {"name", "default", "help"}) EXPECT_TRUE(o[key].is_string());
