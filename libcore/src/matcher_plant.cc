@@ -188,8 +188,7 @@ Plant::Measurement MatcherPlant::MeasureMap(Disparity disparity, const Parameter
 }
 
 bool MatcherPlant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
-                                std::vector<Measurement>* out,
-                                std::vector<double>* seconds) const {
+                                const MeasuredCallback& measured) const {
   const std::vector<std::string> decisions = prototype_->DecisionParameters();
   if (decisions.empty()) return false;
   const std::size_t n = snapped.size();
@@ -214,18 +213,20 @@ bool MatcherPlant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
     jobs.push_back(std::move(members));
   }
   if (!shared) return false;
-  out->assign(n, Measurement());
-  seconds->assign(n, 0.0);
   tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    // Work already started finishes (and is handed over); no other part starts.
+    if (StopRequested()) {
+      throw Cancelled("the plant was asked to stop before measuring another point");
+    }
     const std::vector<std::size_t>& members = jobs[j];
     if (members.size() >= 2) {
-      MeasureGroup(members, params, snapped, out, seconds);
+      MeasureGroup(members, params, snapped, measured);
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    (*out)[members[0]] = Measure(snapped[members[0]]);
-    (*seconds)[members[0]] =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    Measurement m = Measure(snapped[members[0]]);
+    measured(members[0], std::move(m),
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   });
   return true;
 }
@@ -233,9 +234,9 @@ bool MatcherPlant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
 void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
                                 const std::vector<ParameterSet>& params,
                                 const std::vector<std::vector<double>>& snapped,
-                                std::vector<Measurement>* out,
-                                std::vector<double>* seconds) const {
+                                const MeasuredCallback& measured) const {
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Measurement> group(members.size());  // In the order of `members`.
   std::vector<ParameterSet> points;
   points.reserve(members.size());
   for (std::size_t i : members) points.push_back(params[i]);
@@ -243,12 +244,12 @@ void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
   try {
     const std::unique_ptr<DecisionBatch> batch =
         workers_->clones.local()->DecideBatch(*pair_, points);
-    if (!MeasureMasks(*batch, members, params, out)) {
+    if (!MeasureMasks(*batch, members, params, &group)) {
       // Each point's map from the batch (stage 3 alone), measured as Measure does. Isolated, so
       // that a thread waiting here does not take up another group with the same matcher clone.
       tbb::this_task_arena::isolate([&] {
         tbb::parallel_for(std::size_t{0}, members.size(), [&](std::size_t k) {
-          (*out)[members[k]] = MeasureMap(batch->Map(static_cast<int>(k)), params[members[k]]);
+          group[k] = MeasureMap(batch->Map(static_cast<int>(k)), params[members[k]]);
         });
       });
     }
@@ -257,12 +258,12 @@ void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
     // Whatever went wrong is for the one-by-one path to report (or record) point by point.
   }
   if (!done) {
-    for (std::size_t i : members) (*out)[i] = Measure(snapped[i]);
+    for (std::size_t k = 0; k < members.size(); ++k) group[k] = Measure(snapped[members[k]]);
   }
   const double each =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
       static_cast<double>(members.size());
-  for (std::size_t i : members) (*seconds)[i] = each;
+  for (std::size_t k = 0; k < members.size(); ++k) measured(members[k], std::move(group[k]), each);
 }
 
 namespace {
@@ -336,7 +337,7 @@ bool MatcherPlant::MeasureMasks(const DecisionBatch& batch, const std::vector<st
       m.metrics[metric_names_[j]] = decomposed[j].finish(own, sums.count[k]);
     }
     m.cost = objective_.Evaluate(m.metrics, roi);
-    (*out)[members[k]] = std::move(m);
+    (*out)[k] = std::move(m);
   }
   return true;
 }

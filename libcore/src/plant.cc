@@ -114,7 +114,7 @@ Plant::Measurement Plant::MeasureOrReplay(const std::vector<double>& snapped,
 
 Plant::Measurement Plant::MeasureAndRecord(const std::vector<double>& snapped,
                                            double* seconds) const {
-  if (stop_ != nullptr && stop_->load()) {
+  if (StopRequested()) {
     throw Cancelled("the plant was asked to stop before measuring another point");
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -130,10 +130,9 @@ bool Plant::IsDecisionAxis(int i) const {
 }
 
 bool Plant::MeasureBatch(const std::vector<std::vector<double>>& snapped,
-                         std::vector<Measurement>* out, std::vector<double>* seconds) const {
+                         const MeasuredCallback& measured) const {
   (void)snapped;
-  (void)out;
-  (void)seconds;
+  (void)measured;
   return false;
 }
 
@@ -216,21 +215,16 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
       std::vector<std::vector<double>> points;
       points.reserve(fresh.size());
       for (std::size_t i : fresh) points.push_back(slots[static_cast<std::size_t>(todo[i])].snapped);
-      if (stop_ != nullptr && stop_->load()) {
+      if (StopRequested()) {
         throw Cancelled("the plant was asked to stop before measuring another point");
       }
-      std::vector<Measurement> got;
-      std::vector<double> got_seconds;
-      if (MeasureBatch(points, &got, &got_seconds)) {
-        for (std::size_t k = 0; k < fresh.size(); ++k) {
-          measured[fresh[k]] = std::move(got[k]);
-          seconds[fresh[k]] = got_seconds[k];
-          if (store_ != nullptr) {
-            store_->Record(frame_, points[k], measured[fresh[k]], seconds[fresh[k]]);
-          }
-        }
-        return;
-      }
+      // Each point reaches the store as soon as it is measured: a run killed mid-batch keeps it.
+      const auto done = [&](std::size_t k, Measurement m, double s) {
+        measured[fresh[k]] = std::move(m);
+        seconds[fresh[k]] = s;
+        if (store_ != nullptr) store_->Record(frame_, points[k], measured[fresh[k]], s);
+      };
+      if (MeasureBatch(points, done)) return;
     }
     tbb::parallel_for(std::size_t{0}, fresh.size(), [&](std::size_t k) {
       const std::size_t i = fresh[k];

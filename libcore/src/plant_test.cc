@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <random>
 
 #include <algorithm>
@@ -348,6 +349,44 @@ TEST_F(MatcherPlantTest, FastBmBatchesEqualOneByOne) {
       }
     }
   }
+}
+
+// A batch measured together (MeasureBatch) hands each finished group to the store at once, and a
+// stop request keeps the groups not yet started from starting: a stopped or killed sweep keeps
+// what it finished.
+TEST_F(MatcherPlantTest, BatchesReachTheStoreAsTheyFinishAndStopBetweenGroups) {
+  // Records, and asks the plant to stop at the first one.
+  class StoppingStore : public MapStore {
+   public:
+    explicit StoppingStore(std::atomic<bool>* stop) : stop_(stop) {}
+    void Record(int frame, const std::vector<double>& snapped, const PlantMeasurement& m,
+                double seconds) override {
+      MapStore::Record(frame, snapped, m, seconds);
+      stop_->store(true);
+    }
+
+   private:
+    std::atomic<bool>* stop_;
+  };
+  auto matcher = MatcherRegistry::Instance().Create("fast-bm");
+  std::vector<Actuator> acts = {Actuator::Parse("blockSize=5:41", matcher->Spec()),
+                                Actuator::Parse("uniquenessRatio=0:1", matcher->Spec())};
+  MatcherPlant::Options options;
+  options.budget.max_evaluations = 1000;
+  options.budget.threads = 1;
+  MatcherPlant plant(pair_, std::move(matcher), {{"numDisparities", 32}}, std::move(acts),
+                     Objective::Parse("density"), options);
+  std::atomic<bool> stop{false};
+  StoppingStore store(&stop);
+  plant.set_measurement_store(&store);
+  plant.set_stop_flag(&stop);
+  std::vector<std::vector<double>> xs;  // 19 blockSizes x 2 uniqueness values: 19 groups of 2.
+  for (int b = 0; b < 19; ++b) {
+    for (int u = 0; u <= 1; ++u) xs.push_back({b / 18.0, static_cast<double>(u)});
+  }
+  EXPECT_THROW(plant.EvaluateBatch(xs), Cancelled);
+  EXPECT_EQ(store.size(), 2u) << "one thread: the first group finished and was recorded, no "
+                                 "other group started";
 }
 
 TEST_F(MatcherPlantTest, RejectsBadConfigurations) {

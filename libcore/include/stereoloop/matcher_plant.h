@@ -94,21 +94,22 @@ class MatcherPlant : public Plant {
   // as Measure does. False (measure one by one) when the matcher has no batch
   // decisions or no two points share a search.
   bool MeasureBatch(const std::vector<std::vector<double>>& snapped,
-                    std::vector<Measurement>* out, std::vector<double>* seconds) const override;
+                    const MeasuredCallback& measured) const override;
 
  private:
   struct Workers;  // One matcher clone per TBB thread.
 
   // The measurement of one point from its map (Measure after the matcher ran).
   Measurement MeasureMap(Disparity disparity, const ParameterSet& params) const;
-  // The points `members` of one batch group, into `out` and `seconds`.
+  // The points `members` of one batch group, handed to `measured` when all are done.
   void MeasureGroup(const std::vector<std::size_t>& members,
                     const std::vector<ParameterSet>& params,
-                    const std::vector<std::vector<double>>& snapped, std::vector<Measurement>* out,
-                    std::vector<double>* seconds) const;
+                    const std::vector<std::vector<double>>& snapped,
+                    const MeasuredCallback& measured) const;
   // All metrics of the batch's points from their masks, when the points share their values
   // (DecisionBatch::SharesValues) and every metric decomposes: from one pass when they differ
-  // only in masks (SumValid), else from each point's map; false otherwise (nothing written).
+  // only in masks (SumValid), else from each point's map, into (*out)[k] for members[k]; false
+  // otherwise (nothing written).
   bool MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
                     const std::vector<ParameterSet>& params, std::vector<Measurement>* out) const;
   // The degenerate measurement of a point that has none, for `why`.

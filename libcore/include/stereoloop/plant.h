@@ -159,13 +159,20 @@ class Plant {
   // Measures one snapped point. Must be safe to call from several threads at once (EvaluateBatch).
   virtual Measurement Measure(const std::vector<double>& snapped) const = 0;
   // Measures several snapped points together, where the plant can do better than one by one
-  // (MatcherPlant: points that share a matcher's stored search, decided in one batch). Fills
-  // `out` and `seconds` (one per point, in order; a point's share of the batch's time [s]) and
-  // returns true; or returns false, touching neither, to have them measured one by one in
-  // parallel, the default. Each result must equal Measure's for that point (to rounding).
-  // Called from one thread at a time; may run TBB loops inside.
+  // (MatcherPlant: points that share a matcher's stored search, decided in one batch). Hands each
+  // point's measurement to `measured` (its index in `snapped`, the measurement and its share of
+  // the batch's time [s]) as soon as it is done, from any thread, possibly concurrently, so that
+  // a store records finished work at once; before each part of the work it checks
+  // StopRequested() and throws Cancelled. Returns true once every point was handed over; or
+  // false, handing over nothing, to have them measured one by one in parallel (the default).
+  // Each measurement must equal Measure's for that point (to rounding). Called from one thread
+  // at a time; may run TBB loops inside.
+  using MeasuredCallback =
+      std::function<void(std::size_t index, Measurement measurement, double seconds)>;
   virtual bool MeasureBatch(const std::vector<std::vector<double>>& snapped,
-                            std::vector<Measurement>* out, std::vector<double>* seconds) const;
+                            const MeasuredCallback& measured) const;
+  // True once the stop flag (set_stop_flag) is set.
+  bool StopRequested() const { return stop_ != nullptr && stop_->load(); }
 
  private:
   std::string MemoKey(const std::vector<double>& snapped) const;
