@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <opencv2/core/hal/intrin.hpp>
@@ -20,19 +21,7 @@
 namespace stereoloop::matchers::fast_bm {
 namespace {
 
-// What stage 3 needs of the uniqueness test, precomputed: BM rejects with ratio u > 0 iff
-// second <= best + floor(best * u / 100), i.e. iff u >= ceil(100 * (second - best) / best).
-inline void StoreRatioAndMargin(int best, int second, uchar* ratio, float* margin) {
-  const int64_t excess = static_cast<int64_t>(second) - best;
-  int64_t u = 1;
-  if (excess > 0) u = best > 0 ? (100 * excess + best - 1) / best : 255;
-  *ratio = static_cast<uchar>(std::min<int64_t>(std::max<int64_t>(u, 1), 255));
-  if (best > 0) {
-    *margin = static_cast<float>(second) / static_cast<float>(best);
-  } else {
-    *margin = second > 0 ? std::numeric_limits<float>::infinity() : 1.0f;
-  }
-}
+#include "matchers/fast_bm_finish_row.h"  // FinishRow, for the build's baseline instruction set.
 
 // One pixel's disparity decisions on 16-bit SADs, with OpenCV's universal intrinsics (128-bit
 // lanes, so that nd, a multiple of 16, always fills whole vectors): moves the window SAD `sad`
@@ -97,6 +86,10 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
   }
   std::vector<T> columns(static_cast<std::size_t>(ncols) * nd, T(0));
   std::vector<T> sad_buffer(static_cast<std::size_t>(nd));
+  // Per searched pixel of the current row, for FinishRow.
+  const std::size_t row_pixels = static_cast<std::size_t>(std::max(0, g.search_x1 - g.search_x0));
+  std::vector<int> row_second(row_pixels), row_prev(row_pixels), row_next(row_pixels),
+      row_index(row_pixels);
   T* const sad = sad_buffer.data();
   // The right view's winner per right column of the row: the least SAD any searched left pixel
   // gives it (ties: the larger disparity, as BM's left winner) and that disparity.
@@ -167,7 +160,19 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
       const T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
       for (int d = 0; d < nd; ++d) sad[d] = static_cast<T>(sad[d] + v[d]);
     }
-    for (int x = g.search_x0; x < g.search_x1; ++x) {
+    bool scanned = false;
+    if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+      // Without the right view the whole row's scan is one call (no call per pixel).
+      if (!right_view) {
+        avx2::ScanRow16(sad, columns.data(), nd, half, g.search_x0 - xc0,
+                        g.search_x1 - g.search_x0, out_best + g.search_x0, row_second.data(),
+                        row_prev.data(), row_next.data(), row_index.data());
+        scanned = true;
+      }
+#endif
+    }
+    for (int x = g.search_x0; x < g.search_x1 && !scanned; ++x) {
       const T* add = nullptr;
       const T* sub = nullptr;
       if (x > g.search_x0) {
@@ -196,20 +201,15 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
         for (int d = 0; d < mind - 1; ++d) s2 = std::min(s2, sad[d]);
         for (int d = mind + 2; d < nd; ++d) s2 = std::min(s2, sad[d]);
       }
-      // Sub-pixel parabola through the neighbours, mirrored at the ends of the range (OpenCV
-      // sets sad[-1] = sad[1] and sad[nd] = sad[nd - 2]).
-      const int best = static_cast<int>(m);
-      const int pn = static_cast<int>(sad[mind + 1 < nd ? mind + 1 : nd - 2]);
-      const int nn = static_cast<int>(sad[mind > 0 ? mind - 1 : 1]);
-      const int k = pn + nn - 2 * best + std::abs(pn - nn);
-      const int whole = nd - mind - 1 + p.min_disparity;
-      const int step = k != 0 ? (pn - nn) * 256 / k : 0;
-      const short disp16 = static_cast<short>((whole * 256 + step + 15) >> 4);
-      out_disp[x] = disp16;
-      out_value[x] = static_cast<float>(disp16) * 0.0625f;  // Exact: d16 / 16 in float.
-      out_best[x] = best;
-      out_curvature[x] = pn + nn - 2 * best;
-      StoreRatioAndMargin(best, static_cast<int>(s2), out_ratio + x, out_margin + x);
+      // What the row's finish needs (FinishRow, after the scan): the best SAD, the runner-up,
+      // the neighbours of the best, mirrored at the ends of the range (OpenCV sets
+      // sad[-1] = sad[1] and sad[nd] = sad[nd - 2]), and the best's index.
+      const int j = x - g.search_x0;
+      out_best[x] = static_cast<int>(m);
+      row_second[j] = static_cast<int>(s2);
+      row_next[j] = static_cast<int>(sad[mind + 1 < nd ? mind + 1 : nd - 2]);
+      row_prev[j] = static_cast<int>(sad[mind > 0 ? mind - 1 : 1]);
+      row_index[j] = mind;
       if (right_view) {
         // sad[k] is the cost of right column x - maxD + k at disparity maxD - k: one contiguous
         // slice of the right row, updated by a vector min. (Left of x = maxD + half OpenCV
@@ -240,6 +240,20 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
           rb[j] = take ? sk[j] : rb[j];
           rd[j] = take ? static_cast<short>(top - j) : rd[j];
         }
+      }
+    }
+    {
+      const int j0 = g.search_x0, count = g.search_x1 - g.search_x0;
+      if constexpr (kAvx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+        avx2::FinishRow(out_best + j0, row_second.data(), row_prev.data(), row_next.data(),
+                        row_index.data(), count, nd, p.min_disparity, out_disp + j0,
+                        out_value + j0, out_curvature + j0, out_ratio + j0, out_margin + j0);
+#endif
+      } else {
+        FinishRow(out_best + j0, row_second.data(), row_prev.data(), row_next.data(),
+                  row_index.data(), count, nd, p.min_disparity, out_disp + j0, out_value + j0,
+                  out_curvature + j0, out_ratio + j0, out_margin + j0);
       }
     }
     if (right_view) {

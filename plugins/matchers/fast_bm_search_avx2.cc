@@ -6,6 +6,11 @@
 
 #include <immintrin.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
 #if defined(__clang__)
 #pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
 #elif defined(__GNUC__)
@@ -31,6 +36,44 @@ inline __m256i LessU16(__m256i a, __m256i b) {
 inline std::uint16_t MinU16(__m256i v) {
   const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
   return static_cast<std::uint16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(m)) & 0xffff);
+}
+
+// BestAndSecond16's body, inlined where a whole row is scanned (ScanRow16).
+inline __attribute__((always_inline)) void Scan(std::uint16_t* sad, const std::uint16_t* add,
+                                                const std::uint16_t* sub, int nd,
+                                                std::uint16_t* best, int* best_index,
+                                                std::uint16_t* second) {
+  // Per lane (16 of them) the smallest value v1, its first index i1 (strict compare) and the
+  // smallest value at any other index v2. mind - 1, mind, mind + 1 fall into three different
+  // lanes, so a lane whose i1 is one of them contributes v2 to the second best, any other v1.
+  const __m256i all = _mm256_set1_epi16(static_cast<short>(0xffff));
+  const __m256i sixteen = _mm256_set1_epi16(16);
+  __m256i v1 = all, v2 = all, i1 = _mm256_setzero_si256();
+  __m256i idx = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  for (int d = 0; d < nd; d += 16) {
+    __m256i* p = reinterpret_cast<__m256i*>(sad + d);
+    __m256i v = _mm256_loadu_si256(p);
+    if (add != nullptr) {
+      v = _mm256_sub_epi16(
+          _mm256_add_epi16(v, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + d))),
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sub + d)));
+      _mm256_storeu_si256(p, v);
+    }
+    const __m256i smaller = LessU16(v, v1);
+    v2 = _mm256_blendv_epi8(_mm256_min_epu16(v2, v), v1, smaller);
+    i1 = _mm256_blendv_epi8(i1, idx, smaller);
+    v1 = _mm256_min_epu16(v1, v);
+    idx = _mm256_add_epi16(idx, sixteen);
+  }
+  const std::uint16_t m = MinU16(v1);
+  const __m256i at_min = _mm256_cmpeq_epi16(v1, _mm256_set1_epi16(static_cast<short>(m)));
+  const int mind = MinU16(_mm256_blendv_epi8(all, i1, at_min));
+  // i1 within mind +- 1: (i1 - (mind - 1)) mod 2^16 < 3.
+  const __m256i offset = _mm256_sub_epi16(i1, _mm256_set1_epi16(static_cast<short>(mind - 1)));
+  const __m256i excluded = LessU16(offset, _mm256_set1_epi16(3));
+  *best = m;
+  *best_index = mind;
+  *second = MinU16(_mm256_blendv_epi8(v1, v2, excluded));
 }
 
 }  // namespace
@@ -69,37 +112,91 @@ void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std
 
 void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::uint16_t* sub,
                      int nd, std::uint16_t* best, int* best_index, std::uint16_t* second) {
-  // Per lane (16 of them) the smallest value v1, its first index i1 (strict compare) and the
-  // smallest value at any other index v2. mind - 1, mind, mind + 1 fall into three different
-  // lanes, so a lane whose i1 is one of them contributes v2 to the second best, any other v1.
-  const __m256i all = _mm256_set1_epi16(static_cast<short>(0xffff));
-  const __m256i sixteen = _mm256_set1_epi16(16);
-  __m256i v1 = all, v2 = all, i1 = _mm256_setzero_si256();
-  __m256i idx = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  for (int d = 0; d < nd; d += 16) {
-    __m256i* p = reinterpret_cast<__m256i*>(sad + d);
-    __m256i v = _mm256_loadu_si256(p);
-    if (add != nullptr) {
-      v = _mm256_sub_epi16(
-          _mm256_add_epi16(v, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + d))),
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sub + d)));
-      _mm256_storeu_si256(p, v);
+  Scan(sad, add, sub, nd, best, best_index, second);
+}
+
+void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
+               int count, int* best, int* second, int* prev, int* next, int* index) {
+  for (int j = 0; j < count; ++j) {
+    const std::uint16_t* add = nullptr;
+    const std::uint16_t* sub = nullptr;
+    if (j > 0) {
+      add = columns + static_cast<std::size_t>(first + j + half) * nd;
+      sub = columns + static_cast<std::size_t>(first + j - half - 1) * nd;
     }
-    const __m256i smaller = LessU16(v, v1);
-    v2 = _mm256_blendv_epi8(_mm256_min_epu16(v2, v), v1, smaller);
-    i1 = _mm256_blendv_epi8(i1, idx, smaller);
-    v1 = _mm256_min_epu16(v1, v);
-    idx = _mm256_add_epi16(idx, sixteen);
+    std::uint16_t m, s2;
+    int mind;
+    Scan(sad, add, sub, nd, &m, &mind, &s2);
+    best[j] = m;
+    second[j] = s2;
+    next[j] = sad[mind + 1 < nd ? mind + 1 : nd - 2];
+    prev[j] = sad[mind > 0 ? mind - 1 : 1];
+    index[j] = mind;
   }
-  const std::uint16_t m = MinU16(v1);
-  const __m256i at_min = _mm256_cmpeq_epi16(v1, _mm256_set1_epi16(static_cast<short>(m)));
-  const int mind = MinU16(_mm256_blendv_epi8(all, i1, at_min));
-  // i1 within mind +- 1: (i1 - (mind - 1)) mod 2^16 < 3.
-  const __m256i offset = _mm256_sub_epi16(i1, _mm256_set1_epi16(static_cast<short>(mind - 1)));
-  const __m256i excluded = LessU16(offset, _mm256_set1_epi16(3));
-  *best = m;
-  *best_index = mind;
-  *second = MinU16(_mm256_blendv_epi8(v1, v2, excluded));
+}
+
+namespace finish {
+#include "matchers/fast_bm_finish_row.h"  // FinishRow, compiled here for AVX2.
+}  // namespace finish
+
+// Four pixels a step: the integer parts in 32-bit lanes, the two divisions in four doubles, the
+// margin in four floats; the same operations as finish::FinishRow, whose scalar loop takes the
+// tail. The packs to 16 and 8 bits saturate, which changes nothing: BM's disparities times 16
+// fit a short, and the ratio is clamped to 1..255 first.
+void FinishRow(const int* best, const int* second, const int* prev, const int* next,
+               const int* index, int count, int num_disparities, int min_disparity,
+               short* disparity16, float* value, int* curvature, unsigned char* ratio,
+               float* margin) {
+  const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi32(1);
+  const __m128i top = _mm_set1_epi32(num_disparities - 1 + min_disparity);
+  const __m256d hundred = _mm256_set1_pd(100.0);
+  const __m256d ratio_lo = _mm256_set1_pd(1.0), ratio_hi = _mm256_set1_pd(255.0);
+  const __m128 infinity = _mm_set1_ps(std::numeric_limits<float>::infinity());
+  const __m128 unit = _mm_set1_ps(1.0f), sixteenth = _mm_set1_ps(0.0625f);
+  int x = 0;
+  for (; x + 4 <= count; x += 4) {
+    const auto load = [x](const int* p) {
+      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + x));
+    };
+    const __m128i b = load(best), s = load(second), nn = load(prev), pn = load(next);
+    const __m128i diff = _mm_sub_epi32(pn, nn);
+    const __m128i curv = _mm_sub_epi32(_mm_add_epi32(pn, nn), _mm_add_epi32(b, b));
+    const __m128i k = _mm_add_epi32(curv, _mm_abs_epi32(diff));
+    const __m128i k_positive = _mm_cmpgt_epi32(k, zero);
+    // step = trunc((pn - nn) * 256 / k), 0 where k = 0.
+    const __m256d q = _mm256_div_pd(_mm256_cvtepi32_pd(_mm_slli_epi32(diff, 8)),
+                                    _mm256_cvtepi32_pd(_mm_blendv_epi8(one, k, k_positive)));
+    const __m128i step = _mm_and_si128(_mm256_cvttpd_epi32(q), k_positive);
+    const __m128i whole = _mm_sub_epi32(top, load(index));
+    const __m128i d16 = _mm_srai_epi32(
+        _mm_add_epi32(_mm_add_epi32(_mm_slli_epi32(whole, 8), step), _mm_set1_epi32(15)), 4);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(disparity16 + x), _mm_packs_epi32(d16, d16));
+    _mm_storeu_ps(value + x, _mm_mul_ps(_mm_cvtepi32_ps(d16), sixteenth));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(curvature + x), curv);
+    // ratio = clamp(ceil(100 (s - b) / b), 1, 255); 1 where s <= b; 255 where b = 0 < s.
+    const __m128i excess = _mm_sub_epi32(s, b);
+    const __m128i b_positive = _mm_cmpgt_epi32(b, zero);
+    const __m128i b_or_one = _mm_blendv_epi8(one, b, b_positive);
+    const __m256d u = _mm256_round_pd(
+        _mm256_div_pd(_mm256_mul_pd(hundred, _mm256_cvtepi32_pd(excess)),
+                      _mm256_cvtepi32_pd(b_or_one)),
+        _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+    __m128i r = _mm256_cvtpd_epi32(_mm256_min_pd(_mm256_max_pd(u, ratio_lo), ratio_hi));
+    r = _mm_blendv_epi8(_mm_set1_epi32(255), r, b_positive);
+    r = _mm_blendv_epi8(r, one, _mm_cmpgt_epi32(one, excess));  // excess <= 0.
+    const __m128i r16 = _mm_packs_epi32(r, r);
+    const int r8 = _mm_cvtsi128_si32(_mm_packus_epi16(r16, r16));
+    std::memcpy(ratio + x, &r8, 4);
+    // margin = s / b; where b = 0: +inf when s > 0, else 1.
+    const __m128 fs = _mm_cvtepi32_ps(s);
+    const __m128 divided = _mm_div_ps(fs, _mm_cvtepi32_ps(b_or_one));
+    const __m128 at_zero =
+        _mm_blendv_ps(unit, infinity, _mm_castsi128_ps(_mm_cmpgt_epi32(s, zero)));
+    _mm_storeu_ps(margin + x, _mm_blendv_ps(at_zero, divided, _mm_castsi128_ps(b_positive)));
+  }
+  finish::FinishRow(best + x, second + x, prev + x, next + x, index + x, count - x,
+                    num_disparities, min_disparity, disparity16 + x, value + x, curvature + x,
+                    ratio + x, margin + x);
 }
 
 }  // namespace stereoloop::matchers::fast_bm::avx2

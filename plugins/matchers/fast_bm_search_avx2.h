@@ -1,6 +1,6 @@
-// fast-bm's two innermost loops for AVX2 (fast_bm_search_avx2.cc), chosen at run time by
-// stereoloop/simd.h's level: the column-sum update of the SAD search's row move and the
-// per-pixel best / second-best scan. The same integer arithmetic as the 128-bit loops in
+// fast-bm's innermost loops for AVX2 (fast_bm_search_avx2.cc), chosen at run time by
+// stereoloop/simd.h's level: the column-sum update of the SAD search's row move, the per-pixel
+// best / second-best scan, and the row's finish (sub-pixel fit, ratio, margin). The same integer arithmetic as the 128-bit loops in
 // fast_bm_search.cc, in 32- and 16-lane vectors: bit-identical results.
 #pragma once
 
@@ -18,5 +18,19 @@ void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std
 // multiple of 16), as fast_bm_search.cc's BestAndSecond16.
 void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::uint16_t* sub,
                      int nd, std::uint16_t* best, int* best_index, std::uint16_t* second);
+
+// A whole row of the scan, for a search without the right view: pixel j (0 <= j < count) of the
+// row is the window whose first column is column first + j of `columns` (column sums, nd each;
+// `sad` holds pixel 0's window SAD on entry): the window moved right from pixel 1 on, then its
+// best SAD, runner-up outside index +-1, the SADs at index -1 and +1 (mirrored at the ends) and
+// the index, stored at j. The same as BestAndSecond16 pixel by pixel, without a call each.
+void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
+               int count, int* best, int* second, int* prev, int* next, int* index);
+
+// fast_bm_finish_row.h's FinishRow, compiled for AVX2 (4 doubles a division).
+void FinishRow(const int* best, const int* second, const int* prev, const int* next,
+               const int* index, int count, int num_disparities, int min_disparity,
+               short* disparity16, float* value, int* curvature, unsigned char* ratio,
+               float* margin);
 
 }  // namespace stereoloop::matchers::fast_bm::avx2
