@@ -163,13 +163,13 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
     bool scanned = false;
     if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
 #ifdef STEREOLOOP_HAVE_AVX2_KERNELS
-      // Without the right view the whole row's scan is one call (no call per pixel).
-      if (!right_view) {
-        avx2::ScanRow16(sad, columns.data(), nd, half, g.search_x0 - xc0,
-                        g.search_x1 - g.search_x0, out_best + g.search_x0, row_second.data(),
-                        row_prev.data(), row_next.data(), row_index.data());
-        scanned = true;
-      }
+      // The whole row's scan in one call (no call per pixel), the right view's update with it.
+      const avx2::RightView view{right_best, right_disparity, w, g.max_disparity, g.search_x0};
+      avx2::ScanRow16(sad, columns.data(), nd, half, g.search_x0 - xc0,
+                      g.search_x1 - g.search_x0, out_best + g.search_x0, row_second.data(),
+                      row_prev.data(), row_next.data(), row_index.data(),
+                      right_view ? &view : nullptr);
+      scanned = true;
 #endif
     }
     for (int x = g.search_x0; x < g.search_x1 && !scanned; ++x) {

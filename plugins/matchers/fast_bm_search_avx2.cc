@@ -116,7 +116,10 @@ void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::ui
 }
 
 void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
-               int count, int* best, int* second, int* prev, int* next, int* index) {
+               int count, int* best, int* second, int* prev, int* next, int* index,
+               const RightView* right) {
+  const __m256i lane = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const __m256i sign = _mm256_set1_epi16(static_cast<short>(0x8000));
   for (int j = 0; j < count; ++j) {
     const std::uint16_t* add = nullptr;
     const std::uint16_t* sub = nullptr;
@@ -132,6 +135,36 @@ void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int hal
     next[j] = sad[mind + 1 < nd ? mind + 1 : nd - 2];
     prev[j] = sad[mind > 0 ? mind - 1 : 1];
     index[j] = mind;
+    if (right == nullptr) continue;
+    // sad[k] is the cost of right column x - maxD + k at disparity maxD - k (x = x0 + j): the
+    // slice of the right row's winners takes the smaller cost, the larger disparity on ties.
+    const int base = right->x0 + j - right->max_disparity;
+    const int k0 = std::max(0, -base);
+    const int k1 = std::min(nd, right->width - base);
+    std::uint16_t* rb = right->best + base;
+    short* rd = right->disparity + base;
+    const short top = static_cast<short>(right->max_disparity);
+    int k = k0;
+    for (; k + 16 <= k1; k += 16) {
+      const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sad + k));
+      const __m256i held = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rb + k));
+      // cost <= held, unsigned: not (held < cost).
+      const __m256i take = _mm256_xor_si256(
+          _mm256_cmpgt_epi16(_mm256_xor_si256(cost, sign), _mm256_xor_si256(held, sign)),
+          _mm256_set1_epi16(-1));
+      const __m256i disparity =
+          _mm256_sub_epi16(_mm256_set1_epi16(static_cast<short>(top - k)), lane);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(rb + k), _mm256_min_epu16(cost, held));
+      _mm256_storeu_si256(
+          reinterpret_cast<__m256i*>(rd + k),
+          _mm256_blendv_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(rd + k)),
+                             disparity, take));
+    }
+    for (; k < k1; ++k) {
+      const bool take = sad[k] <= rb[k];
+      rb[k] = take ? sad[k] : rb[k];
+      rd[k] = take ? static_cast<short>(top - k) : rd[k];
+    }
   }
 }
 

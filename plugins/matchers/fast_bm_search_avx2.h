@@ -19,13 +19,26 @@ void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std
 void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::uint16_t* sub,
                      int nd, std::uint16_t* best, int* best_index, std::uint16_t* second);
 
-// A whole row of the scan, for a search without the right view: pixel j (0 <= j < count) of the
-// row is the window whose first column is column first + j of `columns` (column sums, nd each;
-// `sad` holds pixel 0's window SAD on entry): the window moved right from pixel 1 on, then its
-// best SAD, runner-up outside index +-1, the SADs at index -1 and +1 (mirrored at the ends) and
-// the index, stored at j. The same as BestAndSecond16 pixel by pixel, without a call each.
+// The right view's winners of one row, updated by ScanRow16: per right column the least cost
+// any pixel of the row gave it (`best`, width entries) and that disparity (`disparity`); x0 is
+// the image column of the scan's pixel 0, max_disparity BM's largest disparity.
+struct RightView {
+  std::uint16_t* best;
+  short* disparity;
+  int width;
+  int max_disparity;
+  int x0;
+};
+
+// A whole row of the scan: pixel j (0 <= j < count) of the row is the window whose first column
+// is column first + j of `columns` (column sums, nd each; `sad` holds pixel 0's window SAD on
+// entry): the window moved right from pixel 1 on, then its best SAD, runner-up outside
+// index +-1, the SADs at index -1 and +1 (mirrored at the ends) and the index, stored at j, and
+// when `right` is given the right view's winners updated from the window's costs. The same as
+// BestAndSecond16 and fast_bm_search.cc's right-view update pixel by pixel, without a call each.
 void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
-               int count, int* best, int* second, int* prev, int* next, int* index);
+               int count, int* best, int* second, int* prev, int* next, int* index,
+               const RightView* right);
 
 // fast_bm_finish_row.h's FinishRow, compiled for AVX2 (4 doubles a division).
 void FinishRow(const int* best, const int* second, const int* prev, const int* next,
