@@ -244,7 +244,7 @@ void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
   try {
     const std::unique_ptr<DecisionBatch> batch =
         workers_->clones.local()->DecideBatch(*pair_, points);
-    if (!MeasureMasks(*batch, members, params, &group)) {
+    if (!MeasureDecomposed(*batch, members, params, &group)) {
       // Each point's map from the batch (stage 3 alone), measured as Measure does. Isolated, so
       // that a thread waiting here does not take up another group with the same matcher clone.
       tbb::this_task_arena::isolate([&] {
@@ -302,7 +302,7 @@ ValidSums SumOverMasks(const DecisionBatch& batch, const cv::Rect& region,
 
 }  // namespace
 
-bool MatcherPlant::MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
+bool MatcherPlant::MeasureDecomposed(const DecisionBatch& batch, const std::vector<std::size_t>& members,
                                 const std::vector<ParameterSet>& params,
                                 std::vector<Measurement>* out) const {
   if (!batch.SharesValues()) return false;

@@ -215,10 +215,8 @@ std::vector<Evaluation> Plant::EvaluateBatch(const std::vector<std::vector<doubl
       std::vector<std::vector<double>> points;
       points.reserve(fresh.size());
       for (std::size_t i : fresh) points.push_back(slots[static_cast<std::size_t>(todo[i])].snapped);
-      if (StopRequested()) {
-        throw Cancelled("the plant was asked to stop before measuring another point");
-      }
       // Each point reaches the store as soon as it is measured: a run killed mid-batch keeps it.
+      // MeasureBatch checks the stop flag before each part of its work.
       const auto done = [&](std::size_t k, Measurement m, double s) {
         measured[fresh[k]] = std::move(m);
         seconds[fresh[k]] = s;

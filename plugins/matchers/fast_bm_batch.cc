@@ -27,7 +27,9 @@ SearchDecisionBatch::SearchDecisionBatch(std::shared_ptr<const SearchResult> sea
   for (const BmParams& p : points_) {
     const bool lr_check = p.disp12_max_diff >= 0;
     const bool speckle = p.speckle_window_size > 0 && p.speckle_range >= 0;
-    // Both rewrite BM's 16-bit map: the values then differ from point to point.
+    // Both run on BM's 16-bit map (OpenCV's validateDisparity / filterSpeckles): such a point's
+    // mask is not a threshold on stored per-pixel numbers, and its map holds values only where
+    // valid. The valid values stay the search's (SharesValues).
     if (lr_check || speckle) masks_only_ = false;
   }
 }

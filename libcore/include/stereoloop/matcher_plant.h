@@ -110,7 +110,7 @@ class MatcherPlant : public Plant {
   // (DecisionBatch::SharesValues) and every metric decomposes: from one pass when they differ
   // only in masks (SumValid), else from each point's map, into (*out)[k] for members[k]; false
   // otherwise (nothing written).
-  bool MeasureMasks(const DecisionBatch& batch, const std::vector<std::size_t>& members,
+  bool MeasureDecomposed(const DecisionBatch& batch, const std::vector<std::size_t>& members,
                     const std::vector<ParameterSet>& params, std::vector<Measurement>* out) const;
   // The degenerate measurement of a point that has none, for `why`.
   Measurement Failed(const std::string& note, const std::string& why) const;
