@@ -10,6 +10,7 @@ stereoloop_listed_sources(STEREOLOOP_CORE_SOURCES
   src/config.cc
   src/controller.cc
   src/controller_options.cc
+  src/decision_batch.cc
   src/disparity.cc
   src/disparity_io.cc
   src/evaluation.cc

@@ -21,6 +21,7 @@ stereoloop_listed_sources(STEREOLOOP_PLUGIN_SOURCES
   matchers/fast_bm_params.cc
   matchers/fast_bm_prefilter.cc
   matchers/fast_bm_search.cc
+  matchers/fast_bm_speckle_sums.cc
   matchers/opencv_bm.cc
   matchers/opencv_common.cc
   matchers/opencv_export.cc

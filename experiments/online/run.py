@@ -92,7 +92,7 @@ def run_track(out, folder, ndisp, schedule, loop_flags):
             result["ms_per_frame"], result["controller"])
 
 
-def run_sequence(out_dir, scene, schedule_name, frames, budget, options, strategies):
+def run_sequence(out_dir, scene, schedule_name, frames, budget, options, strategies, loop=""):
     path = os.path.join(out_dir, "runs", f"{scene}--{schedule_name.split()[0]}.json")
     if os.path.exists(path):
         with open(path) as f:
@@ -102,8 +102,8 @@ def run_sequence(out_dir, scene, schedule_name, frames, budget, options, strateg
     tracks = os.path.join(out_dir, "track", scene, schedule_name.split()[0])
     result = {"scene": scene, "schedule": schedule, "ms_per_frame": {}}
     # No loop flags: fast-bm's online preset; --option text adjusts it key by key.
-    flags = [] if not options else ["--preset", "bm-online"] + [
-        f for o in options.split(",") for f in ("--option", o)]
+    flags = [] if not options and not loop else ["--preset", "bm-online"] + [
+        f for o in options.split(",") if o for f in ("--option", o)] + loop.split()
     closed, fixed, ms, controller = run_track(os.path.join(tracks, "online"), folder, ndisp,
                                               schedule, flags)
     assert controller == "frame-search", controller
@@ -198,6 +198,10 @@ def main():
                          "defaults were chosen on")
     ap.add_argument("--options", default="",
                     help="frame-search options over bm-online's, e.g. structure_period=1")
+    ap.add_argument("--loop", default="",
+                    help="more track flags over bm-online's, e.g. '--actuator "
+                         "uniquenessRatio=0:50 --actuator speckleWindowSize=0:200' (actuators "
+                         "given replace the preset's)")
     ap.add_argument("--strategies", default=",".join(STRATEGIES),
                     help="comma-separated subset of: " + ", ".join(STRATEGIES))
     args = ap.parse_args()
@@ -211,7 +215,8 @@ def main():
     tty = sys.stderr.isatty()
     start, runs = time.time(), []
     for i, (scene, name) in enumerate(jobs):
-        r = run_sequence(args.out, scene, name, frames, args.budget, args.options, strategies)
+        r = run_sequence(args.out, scene, name, frames, args.budget, args.options, strategies,
+                         args.loop)
         r["schedule_name"] = name
         runs.append(r)
         if tty:
@@ -221,8 +226,9 @@ def main():
     if tty:
         sys.stderr.write("\n")
     text = report(runs, scenes, frames, args.budget, strategies)
-    if args.options:
-        text = f"frame-search options over bm-online's: {args.options}\n\n" + text
+    if args.options or args.loop:
+        text = (f"frame-search options over bm-online's: {args.options or '(none)'}; "
+                f"track flags: {args.loop or '(none)'}\n\n" + text)
     os.makedirs(args.out, exist_ok=True)
     write_atomically(os.path.join(args.out, "report.md"), text)
     write_atomically(os.path.join(args.out, "study.json"), json.dumps(runs, indent=1))

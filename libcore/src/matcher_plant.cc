@@ -266,42 +266,6 @@ void MatcherPlant::MeasureGroup(const std::vector<std::size_t>& members,
   for (std::size_t k = 0; k < members.size(); ++k) measured(members[k], std::move(group[k]), each);
 }
 
-namespace {
-
-// What DecisionBatch::SumValid gives, point by point: each point's map made, and the terms
-// summed over its valid pixels in `region` (for batches whose masks one pass cannot make, such
-// as fast-bm's with the speckle filter). Isolated, as MeasureGroup's per-point loop.
-ValidSums SumOverMasks(const DecisionBatch& batch, const cv::Rect& region,
-                       const std::vector<cv::Mat>& terms) {
-  ValidSums out;
-  out.count.resize(static_cast<std::size_t>(batch.size()));
-  out.sums.resize(out.count.size());
-  tbb::this_task_arena::isolate([&] {
-    tbb::parallel_for(0, batch.size(), [&](int k) {
-      const Disparity d = batch.Map(k);
-      const cv::Rect area = region & cv::Rect(0, 0, d.valid.cols, d.valid.rows);
-      double count = 0.0;
-      std::vector<double> sums(terms.size(), 0.0);
-      for (int y = area.y; y < area.y + area.height; ++y) {
-        const uchar* valid = d.valid.ptr<uchar>(y);
-        for (int x = area.x; x < area.x + area.width; ++x) {
-          if (!valid[x]) continue;
-          count += 1.0;
-          for (std::size_t j = 0; j < terms.size(); ++j) {
-            sums[j] += terms[j].type() == CV_8UC1 ? (terms[j].ptr<uchar>(y)[x] != 0 ? 1.0 : 0.0)
-                                                  : terms[j].ptr<double>(y)[x];
-          }
-        }
-      }
-      out.count[static_cast<std::size_t>(k)] = count;
-      out.sums[static_cast<std::size_t>(k)] = std::move(sums);
-    });
-  });
-  return out;
-}
-
-}  // namespace
-
 bool MatcherPlant::MeasureDecomposed(const DecisionBatch& batch, const std::vector<std::size_t>& members,
                                 const std::vector<ParameterSet>& params,
                                 std::vector<Measurement>* out) const {
@@ -325,8 +289,7 @@ bool MatcherPlant::MeasureDecomposed(const DecisionBatch& batch, const std::vect
     decomposed.push_back(std::move(*sums));
   }
   const cv::Rect region = observation.EvaluationRegion();
-  const ValidSums sums = batch.MasksOnly() ? batch.SumValid(region, terms)
-                                           : SumOverMasks(batch, region, terms);
+  const ValidSums sums = batch.SumValid(region, terms);
   const double roi = static_cast<double>(pair_->size().area());
   for (std::size_t k = 0; k < members.size(); ++k) {
     Measurement m;

@@ -29,6 +29,9 @@ void DeclareFrameSearch(OptionBinder& b, FrameSearchOptions& o) {
         "how much lower a structural neighbour's best cost must be to move there [cost units], "
         ">= 0")
       .AtLeast(0.0);
+  b.Add("refine", &o.refine,
+        "whether each decision grid is followed by a finer one around its best point (values "
+        "points per decision axis over one coarse spacing either side)");
 }
 
 // The best evaluation (lowest cost; the first on ties), or nullptr for none.
@@ -147,6 +150,14 @@ std::vector<std::vector<double>> FrameSearchController::DecisionGrid(
   }
   std::vector<std::vector<double>> grid = {plant.Snap(x)};
   std::set<std::vector<double>> seen = {grid.front()};
+  // The start's decisions at x's structure: off the grid (OpenCV's uniquenessRatio 15 is), but
+  // the point a frame falls back to when no grid point is better, so that the search never
+  // chooses a point it predicts worse than the open loop's where the structure is the start's.
+  std::vector<double> fallback = grid.front();
+  const std::vector<double> start = plant.DefaultPoint();
+  for (int i : axes) fallback[static_cast<std::size_t>(i)] = start[static_cast<std::size_t>(i)];
+  fallback = plant.Snap(fallback);
+  if (seen.insert(fallback).second) grid.push_back(std::move(fallback));
   std::vector<std::size_t> pos(axes.size(), 0);
   while (!axes.empty()) {
     std::vector<double> p = grid.front();
@@ -162,9 +173,70 @@ std::vector<std::vector<double>> FrameSearchController::DecisionGrid(
   return grid;
 }
 
+std::vector<std::vector<double>> FrameSearchController::RefinedGrid(
+    const Plant& plant, const std::vector<double>& x) const {
+  const std::vector<double> centre = plant.Snap(x);
+  std::vector<int> axes;
+  std::vector<std::vector<double>> values;
+  for (int i = 0; i < plant.dimension(); ++i) {
+    if (!plant.IsDecisionAxis(i)) continue;
+    const std::vector<double> lattice = AxisValues(plant, i, options_.values);
+    const int n = static_cast<int>(lattice.size());
+    const int count = std::min(n, options_.values);
+    // The coarse spacing in lattice indices, and the centre's index.
+    const double spacing = static_cast<double>(n - 1) / std::max(1, count - 1);
+    const long at = std::min_element(lattice.begin(), lattice.end(),
+                                     [&](double p, double q) {
+                                       return std::abs(p - centre[static_cast<std::size_t>(i)]) <
+                                              std::abs(q - centre[static_cast<std::size_t>(i)]);
+                                     }) -
+                    lattice.begin();
+    std::vector<double> v;
+    for (int k = 0; k < options_.values; ++k) {
+      const double offset = -spacing + 2.0 * spacing * k / (options_.values - 1);
+      const long index = std::clamp(at + std::lround(offset), 0L, static_cast<long>(n - 1));
+      if (v.empty() || v.back() != lattice[static_cast<std::size_t>(index)]) {
+        v.push_back(lattice[static_cast<std::size_t>(index)]);
+      }
+    }
+    axes.push_back(i);
+    values.push_back(std::move(v));
+  }
+  std::vector<std::vector<double>> grid = {centre};
+  std::set<std::vector<double>> seen = {centre};
+  std::vector<std::size_t> pos(axes.size(), 0);
+  while (!axes.empty()) {
+    std::vector<double> p = centre;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      p[static_cast<std::size_t>(axes[a])] = values[a][pos[a]];
+    }
+    p = plant.Snap(p);
+    if (seen.insert(p).second) grid.push_back(std::move(p));
+    std::size_t a = axes.size();
+    while (a > 0 && ++pos[a - 1] == values[a - 1].size()) pos[--a] = 0;
+    if (a == 0) break;
+  }
+  return grid;
+}
+
+std::optional<Evaluation> FrameSearchController::SearchAt(Plant& plant,
+                                                          const std::vector<double>& x) const {
+  const std::vector<Evaluation> coarse = plant.EvaluateBatch(DecisionGrid(plant, x));
+  const Evaluation* best = Best(coarse);
+  if (best == nullptr) return std::nullopt;
+  Evaluation chosen = *best;
+  if (options_.refine) {
+    const std::vector<Evaluation> fine = plant.EvaluateBatch(RefinedGrid(plant, chosen.x));
+    const Evaluation* better = Best(fine);
+    if (better != nullptr && better->cost.value < chosen.cost.value) chosen = *better;
+  }
+  return chosen;
+}
+
 int FrameSearchController::FrameEvaluations(const Plant& plant) const {
   const int grid = static_cast<int>(DecisionGrid(plant, plant.DefaultPoint()).size());
-  return options_.structure_period > 0 ? 2 * grid : grid;
+  const int search = options_.refine ? 2 * grid : grid;
+  return options_.structure_period > 0 ? 2 * search : search;
 }
 
 void FrameSearchController::StartFrames(const Plant& plant) {
@@ -185,9 +257,8 @@ std::optional<Evaluation> FrameSearchController::AdaptFrame(Plant& plant,
   const bool probe = options_.structure_period > 0 &&
                      searches_++ % options_.structure_period == options_.structure_period - 1;
   const std::vector<double> here = plant.Snap(x);
-  const std::vector<Evaluation> at_here = plant.EvaluateBatch(DecisionGrid(plant, here));
-  const Evaluation* best = Best(at_here);
-  if (best == nullptr) return plant.Evaluate(here);  // Budget spent: throws BudgetExhausted.
+  const std::optional<Evaluation> best = SearchAt(plant, here);
+  if (!best) return plant.Evaluate(here);  // Budget spent: throws BudgetExhausted.
   Evaluation chosen = *best;
   const std::vector<int> structural = StructuralAxes(plant);
   if (probe && !structural.empty()) {
@@ -200,9 +271,8 @@ std::optional<Evaluation> FrameSearchController::AdaptFrame(Plant& plant,
                      k % 2 == 0 ? 1 : -1, 0.0, &there)) {
         continue;
       }
-      const std::vector<Evaluation> at_there = plant.EvaluateBatch(DecisionGrid(plant, there));
-      const Evaluation* other = Best(at_there);
-      if (other != nullptr && other->cost.value < chosen.cost.value - options_.hysteresis) {
+      const std::optional<Evaluation> other = SearchAt(plant, there);
+      if (other && other->cost.value < chosen.cost.value - options_.hysteresis) {
         chosen = *other;
       }
       break;

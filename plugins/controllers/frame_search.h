@@ -40,6 +40,11 @@ struct FrameSearchOptions {
   // Study 7's tuning scenes 0.001 did as well as 0 and better than 0.005 (docs/results.md,
   // with probes on every search).
   double hysteresis = 0.001;
+  // Whether each grid is followed by a finer one around its best point: `values` points per
+  // decision axis spanning one coarse spacing either side (lattice values, without repeats).
+  // The coarse grid of uniquenessRatio 0..50 steps by about 6; the fine one by 1 or 2, which is
+  // where a speckle filter's removed outliers can be traded for density.
+  bool refine = false;
 
   bool IsValid(std::string* error) const;
 };
@@ -57,15 +62,24 @@ class FrameSearchController : public ControllerWithOptions<FrameSearchOptions> {
   bool SearchesNextFrame() const override;
   int FrameEvaluations(const Plant& plant) const override;
 
-  // The decision grid at `x` (snapped): `x` first, then the grid in raster order (last decision
-  // axis fastest), structural coordinates those of `x`, without repeats.
+  // The decision grid at `x` (snapped): `x` first, then the start's (DefaultPoint's) decisions
+  // at x's structure, then the grid in raster order (last decision axis fastest), structural
+  // coordinates those of `x`, without repeats.
   std::vector<std::vector<double>> DecisionGrid(const Plant& plant,
                                                 const std::vector<double>& x) const;
+  // The fine grid around `x` (snapped), as `refine` describes: `x` first, then the rest in
+  // raster order, without repeats.
+  std::vector<std::vector<double>> RefinedGrid(const Plant& plant,
+                                               const std::vector<double>& x) const;
 
  private:
   int frames_ = 0;    // Frames adapted since StartFrames.
   int searches_ = 0;  // Of those, the frames searched.
   int probes_ = 0;  // Structural probes made: which axis and direction is next.
+
+  // The best of the (coarse, then with `refine` the fine) grid at `x`, or nullopt when the
+  // budget is spent before any point.
+  std::optional<Evaluation> SearchAt(Plant& plant, const std::vector<double>& x) const;
 };
 
 }  // namespace stereoloop::controllers

@@ -7,14 +7,12 @@
 #include <string>
 
 #include "matchers/fast_bm_decide.h"
+#include "matchers/fast_bm_speckle_sums.h"
 #include "stereoloop/error.h"
 
 namespace stereoloop::matchers::fast_bm {
 namespace {
 
-// Rejecting uniquenessRatios above the spec's largest uniquenessRatio (100) reject no point:
-// they share one cell.
-constexpr int kRatioCells = 102;
 // Rows per block of the pass. Each block fills a histogram of its own, and the blocks are added
 // in order, so the sums do not depend on how the blocks are spread over threads.
 constexpr int kBlockRows = 16;
@@ -32,6 +30,7 @@ SearchDecisionBatch::SearchDecisionBatch(std::shared_ptr<const SearchResult> sea
     // valid. The valid values stay the search's (SharesValues).
     if (lr_check || speckle) masks_only_ = false;
   }
+  speckle_sums_ = !masks_only_ && SpeckleSummable(points_);
 }
 
 Disparity SearchDecisionBatch::Map(int k) const {
@@ -53,17 +52,16 @@ Disparity SearchDecisionBatch::Values() const {
 
 ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
                                         const std::vector<cv::Mat>& terms) const {
-  if (!masks_only_) {
-    throw InvalidArgument(
-        "decision batch: SumValid needs points that differ only in their masks, and a point of "
-        "this batch runs the left-right check or the speckle filter");
-  }
   const cv::Size size = search_->disparity16.size();
-  for (const cv::Mat& t : terms) {
-    if ((t.type() != CV_64FC1 && t.type() != CV_8UC1) || t.size() != size) {
-      throw InvalidArgument(
-          "decision batch: a term map is neither CV_64FC1 nor CV_8UC1 of the image's size");
-    }
+  CheckTerms(size, terms);
+  // Every point's valid pixels lie in the rows and columns the decisions write (as Decide).
+  const BmGeometry g(size, points_.front());
+  const int x0 = std::max(g.roi.x, g.search_x0);
+  const int x1 = std::max(x0, std::min(g.roi.x + g.roi.width, g.search_x1));
+  const cv::Rect writable(x0, g.rows_y0, x1 - x0, g.rows_y1 - g.rows_y0);
+  if (!masks_only_) {
+    if (speckle_sums_) return SpeckleSums(*search_, points_, writable, region, terms);
+    return DecisionBatch::SumValid(region, terms);  // The left-right check: map by map.
   }
   // The textureThreshold values, increasing; a pixel's rank is how many of them its texture sum
   // reaches, and point k accepts ranks above its threshold's index.
@@ -78,11 +76,7 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
     rank_of[static_cast<std::size_t>(tex)] = static_cast<uint16_t>(r);
   }
 
-  // Every point's valid pixels lie in the rows and columns the decisions write (as Decide).
-  const BmGeometry g(size, points_.front());
-  const int x0 = std::max(g.roi.x, g.search_x0);
-  const int x1 = std::max(x0, std::min(g.roi.x + g.roi.width, g.search_x1));
-  const cv::Rect area = region & cv::Rect(x0, g.rows_y0, x1 - x0, g.rows_y1 - g.rows_y0);
+  const cv::Rect area = region & writable;
 
   const std::size_t stride = terms.size() + 1;  // A cell: its count, then its sums.
   const std::size_t cells = static_cast<std::size_t>(ranks) * kRatioCells;

@@ -4,7 +4,9 @@
 // in its mask. Then a pixel's fate for every point is told by two small numbers, the rank of its
 // texture sum among the batch's textureThreshold values and its rejecting uniquenessRatio: one
 // pass sorts the pixels into those cells, and a point's sums are the sums of the cells it
-// accepts (a 2-D suffix sum).
+// accepts (a 2-D suffix sum). With the speckle filter (and no left-right check), one pass per
+// textureThreshold grows the filter's components as uniquenessRatio falls
+// (fast_bm_speckle_sums.h).
 #pragma once
 
 #include <memory>
@@ -34,6 +36,7 @@ class SearchDecisionBatch final : public DecisionBatch {
   std::shared_ptr<const SearchResult> search_;
   std::vector<BmParams> points_;
   bool masks_only_ = true;
+  bool speckle_sums_ = false;  // !masks_only_, and SpeckleSums answers (no left-right check).
 };
 
 }  // namespace stereoloop::matchers::fast_bm

@@ -62,7 +62,6 @@ TEST(FastBmBatch, EveryMapIsComputesMap) {
   }
   EXPECT_EQ(batched.stats().search_runs, 1);
   EXPECT_EQ(batched.stats().batches, 1);
-  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {}), InvalidArgument);
   EXPECT_THROW(batch->Map(batch->size()), InvalidArgument);
 }
 
@@ -105,6 +104,108 @@ TEST(FastBmBatch, SumsAreTheSumsOverEachPointsMask) {
                InvalidArgument);
   EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(10, 10, CV_8UC1)}),
                InvalidArgument);
+}
+
+// The pair with noise on the right view (sigma 6 grey levels, seeded): its maps have speckles
+// of every size, so that the filter removes some components and keeps others.
+const StereoPair& NoisyPair() {
+  static const StereoPair pair = [] {
+    StereoPair p = Pair();
+    cv::Mat noise(p.right.size(), CV_16SC1);
+    cv::theRNG().state = 11;
+    cv::randn(noise, 0.0, 6.0);
+    cv::Mat right;
+    p.right.convertTo(right, CV_16S);
+    right += noise;
+    cv::Mat noisy;  // A buffer of its own: p.right still shares Pair()'s.
+    right.convertTo(noisy, CV_8U);
+    p.right = noisy;
+    return p;
+  }();
+  return pair;
+}
+
+// Expects `sums` to be, for each point, the count of its map's valid pixels in `region` and
+// the sums of `terms` (ones, noise, an indicator) over them.
+void ExpectSumsOverMasks(const StereoPair& pair, const std::vector<ParameterSet>& points,
+                         const ValidSums& sums, const cv::Rect& region, const cv::Mat& noise,
+                         const cv::Mat& positive) {
+  FastBm single;
+  ASSERT_EQ(sums.count.size(), points.size());
+  cv::Mat in_region = cv::Mat::zeros(pair.size(), CV_8UC1);
+  in_region(region & cv::Rect(cv::Point(0, 0), pair.size())).setTo(255);
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const Disparity d = single.Compute(pair, points[k]);
+    const cv::Mat valid = d.valid & in_region;
+    EXPECT_EQ(sums.count[k], cv::countNonZero(valid)) << "point " << k;
+    EXPECT_EQ(sums.sums[k][0], sums.count[k]) << "an integer term sums exactly";
+    cv::Mat weight;
+    valid.convertTo(weight, CV_64FC1, 1.0 / 255.0);
+    EXPECT_NEAR(sums.sums[k][1], cv::sum(noise.mul(weight))[0], 1e-9) << "point " << k;
+    EXPECT_EQ(sums.sums[k][2], cv::countNonZero(positive & valid)) << "point " << k;
+  }
+}
+
+TEST(FastBmBatch, SpeckleFilterSumsAreTheSumsOverEachPointsMask) {
+  const StereoPair& pair = NoisyPair();
+  const cv::Size size = pair.size();
+  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1), positive;
+  cv::theRNG().state = 5;
+  cv::randu(noise, -1.0, 1.0);
+  cv::compare(noise, 0.0, positive, cv::CMP_GT);
+  // speckleRange 0 (equal values only), 2 and 32 (two pixels); windows from 1 pixel to more
+  // the spec allows, and 0 (no filter) in the same batch.
+  for (int range : {0, 2, 32}) {
+    std::vector<ParameterSet> points;
+    for (int window : {0, 1, 4, 50, 200, 1000}) {
+      for (int t : {0, 20, 400}) {
+        for (int u : {0, 5, 15, 60, 100}) {
+          ParameterSet p = kBase;
+          p["speckleWindowSize"] = window;
+          p["speckleRange"] = range;
+          p["textureThreshold"] = t;
+          p["uniquenessRatio"] = u;
+          points.push_back(p);
+        }
+      }
+    }
+    FastBm batched;
+    const auto batch = batched.DecideBatch(pair, points);
+    ASSERT_FALSE(batch->MasksOnly());
+    for (const cv::Rect region : {cv::Rect(13, 7, 150, 120), cv::Rect(0, 0, size.width, size.height)}) {
+      SCOPED_TRACE("speckleRange " + std::to_string(range));
+      ExpectSumsOverMasks(pair, points, batch->SumValid(region, {ones, noise, positive}), region,
+                          noise, positive);
+    }
+    // The filter removed something: a window keeps fewer pixels than no filter.
+    const ValidSums whole = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
+    EXPECT_LT(whole.count[15 * 3], whole.count[0]) << "window 50 at u = 0, t = 0";
+  }
+}
+
+TEST(FastBmBatch, SumsWithTheLeftRightCheckAreMadeMapByMap) {
+  // The left-right check's mask is not a threshold on stored numbers, nor are two speckle
+  // ranges' components one union-find's: such batches are summed over each point's map.
+  const StereoPair& pair = NoisyPair();
+  const cv::Size size = pair.size();
+  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1), positive;
+  cv::theRNG().state = 9;
+  cv::randu(noise, -1.0, 1.0);
+  cv::compare(noise, 0.0, positive, cv::CMP_GT);
+  ParameterSet lr = kBase, speckle2 = kBase, speckle8 = kBase;
+  lr["disp12MaxDiff"] = 1;
+  speckle2["speckleWindowSize"] = speckle8["speckleWindowSize"] = 20;
+  speckle2["speckleRange"] = 2;
+  speckle8["speckleRange"] = 8;
+  for (const std::vector<ParameterSet>& points :
+       {std::vector<ParameterSet>{kBase, lr, speckle2}, std::vector<ParameterSet>{speckle2, speckle8}}) {
+    FastBm batched;
+    const auto batch = batched.DecideBatch(pair, points);
+    const cv::Rect region(3, 4, 170, 130);
+    ExpectSumsOverMasks(pair, points, batch->SumValid(region, {ones, noise, positive}), region,
+                        noise, positive);
+    EXPECT_THROW(batch->SumValid(region, {cv::Mat(size, CV_32FC1)}), InvalidArgument);
+  }
 }
 
 TEST(FastBmBatch, RefusesPointsOfAnotherSearch) {

@@ -32,26 +32,34 @@ class DecisionBatch {
 
   // True when every point's map has the same values (and cost maps) and the points differ only
   // in their valid masks, and every value that any point may flag valid is finite: then Map(k)
-  // for any k describes all of them but the mask, and SumValid answers.
+  // for any k describes all of them but the mask.
   virtual bool MasksOnly() const = 0;
 
   // True when every point's map has the same value wherever it is valid (the decisions only
   // reject pixels; the left-right check and the speckle filter included): then a point's metrics
   // that are sums over its valid pixels of fixed per-pixel terms (Metric::Decompose) come from
-  // Values() and the point's mask, whether or not SumValid can make all the masks in one pass.
+  // Values() and the point's mask (SumValid).
   virtual bool SharesValues() const = 0;
   // Only when SharesValues(): a map holding every point's values at every pixel any point may
   // flag valid (its own mask is the widest one, every such pixel), for Decompose.
   virtual Disparity Values() const = 0;
 
-  // Only when MasksOnly(): for every point, its valid pixels inside `region` (clipped to the
-  // image) and the sums of each of `terms` over those pixels, from one pass over the region for
-  // all the points. A term is a map of the image's size, CV_64FC1 (values) or CV_8UC1 (an
-  // indicator: a non-zero pixel counts 1, so a mask needs no conversion). Exact for integer terms;
-  // others are summed in another order than a loop over one map would (equal to rounding), but
-  // the same whatever the number of threads. Throws InvalidArgument when !MasksOnly() or a term
-  // has another type or size.
-  virtual ValidSums SumValid(const cv::Rect& region, const std::vector<cv::Mat>& terms) const = 0;
+  // Only when SharesValues(): for every point, its valid pixels inside `region` (clipped to the
+  // image) and the sums of each of `terms` over those pixels. A term is a map of the image's
+  // size, CV_64FC1 (values) or CV_8UC1 (an indicator: a non-zero pixel counts 1, so a mask needs
+  // no conversion). This default makes each point's map and sums over its mask (in parallel over
+  // the points); a matcher that can tell every point's mask from stored per-pixel numbers
+  // overrides it with passes over the pixels for all the points together (fast-bm: one pass
+  // when the points differ only in thresholds, MasksOnly(); one per textureThreshold with the
+  // speckle filter). Exact for integer terms; others may be summed in another order than a loop
+  // over one map would (equal to rounding), but the same whatever the number of threads. Throws
+  // InvalidArgument when !SharesValues() or a term has another type or size.
+  virtual ValidSums SumValid(const cv::Rect& region, const std::vector<cv::Mat>& terms) const;
+
+ protected:
+  // The default SumValid's checks, for overrides: throws InvalidArgument when a term is not
+  // CV_64FC1 or CV_8UC1 of `size`.
+  static void CheckTerms(cv::Size size, const std::vector<cv::Mat>& terms);
 };
 
 }  // namespace stereoloop
