@@ -59,10 +59,23 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
   const int x0 = std::max(g.roi.x, g.search_x0);
   const int x1 = std::max(x0, std::min(g.roi.x + g.roi.width, g.search_x1));
   const cv::Rect writable(x0, g.rows_y0, x1 - x0, g.rows_y1 - g.rows_y0);
-  if (!masks_only_) {
-    if (speckle_sums_) return SpeckleSums(*search_, points_, writable, region, terms);
+  if (!masks_only_ && !speckle_sums_) {
     return DecisionBatch::SumValid(region, terms);  // The left-right check: map by map.
   }
+  ValidSums out = ThresholdSums(region & writable, terms);
+  if (speckle_sums_) {
+    // Less what each point's filter removes from what its thresholds keep.
+    const ValidSums removed = SpeckleRemovedSums(*search_, points_, writable, region, terms);
+    for (std::size_t k = 0; k < points_.size(); ++k) {
+      out.count[k] -= removed.count[k];
+      for (std::size_t j = 0; j < terms.size(); ++j) out.sums[k][j] -= removed.sums[k][j];
+    }
+  }
+  return out;
+}
+
+ValidSums SearchDecisionBatch::ThresholdSums(const cv::Rect& area,
+                                             const std::vector<cv::Mat>& terms) const {
   // The textureThreshold values, increasing; a pixel's rank is how many of them its texture sum
   // reaches, and point k accepts ranks above its threshold's index.
   std::vector<int> thresholds;
@@ -76,7 +89,6 @@ ValidSums SearchDecisionBatch::SumValid(const cv::Rect& region,
     rank_of[static_cast<std::size_t>(tex)] = static_cast<uint16_t>(r);
   }
 
-  const cv::Rect area = region & writable;
 
   const std::size_t stride = terms.size() + 1;  // A cell: its count, then its sums.
   const std::size_t cells = static_cast<std::size_t>(ranks) * kRatioCells;

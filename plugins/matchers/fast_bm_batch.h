@@ -36,7 +36,12 @@ class SearchDecisionBatch final : public DecisionBatch {
   std::shared_ptr<const SearchResult> search_;
   std::vector<BmParams> points_;
   bool masks_only_ = true;
-  bool speckle_sums_ = false;  // !masks_only_, and SpeckleSums answers (no left-right check).
+  bool speckle_sums_ = false;  // !masks_only_, and SpeckleRemovedSums answers (no LR check).
+
+  // Per point, the pixels of `area` (inside the decisions' rows and columns) that its texture
+  // and uniqueness thresholds keep, and the terms' sums over them: one pass sorting the pixels
+  // into (texture rank, rejecting ratio) cells, then a 2-D suffix sum.
+  ValidSums ThresholdSums(const cv::Rect& area, const std::vector<cv::Mat>& terms) const;
 };
 
 }  // namespace stereoloop::matchers::fast_bm

@@ -158,7 +158,9 @@ TEST(FastBmBatch, SpeckleFilterSumsAreTheSumsOverEachPointsMask) {
   for (int range : {0, 2, 32}) {
     std::vector<ParameterSet> points;
     for (int window : {0, 1, 4, 50, 200, 1000}) {
-      for (int t : {0, 20, 400}) {
+      // 0 and 1 reject the same pixels, and share a pass, unless some window is flat (a texture
+      // sum of 0).
+      for (int t : {0, 1, 20, 400}) {
         for (int u : {0, 5, 15, 60, 100}) {
           ParameterSet p = kBase;
           p["speckleWindowSize"] = window;
@@ -179,7 +181,7 @@ TEST(FastBmBatch, SpeckleFilterSumsAreTheSumsOverEachPointsMask) {
     }
     // The filter removed something: a window keeps fewer pixels than no filter.
     const ValidSums whole = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
-    EXPECT_LT(whole.count[15 * 3], whole.count[0]) << "window 50 at u = 0, t = 0";
+    EXPECT_LT(whole.count[3 * 20], whole.count[0]) << "window 50 at u = 0, t = 0";
   }
 }
 

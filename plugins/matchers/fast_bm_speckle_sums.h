@@ -1,14 +1,14 @@
-// Sums over the valid pixels of batch points that run BM's speckle filter, without making their
-// maps. A point's mask is the decisions' (texture and uniqueness thresholds on stored per-pixel
-// numbers), then cv::filterSpeckles: the kept pixels fall into 4-connected components whose
-// neighbours differ by at most speckleRange (16ths of a pixel), and a component of at most
-// speckleWindowSize pixels goes invalid. The values of kept pixels are the search's whatever
-// the decisions, so only the vertex set of that graph depends on the point, and it grows as
-// uniquenessRatio falls: for one textureThreshold, adding the pixels in order of their
-// rejecting ratio to a union-find that keeps each component's size and sums gives every
-// uniquenessRatio's components in one pass, and every speckleWindowSize's sums from a running
-// sum over the components still at most that large. One pass per textureThreshold of the batch,
-// instead of a map and a filter per point.
+// What BM's speckle filter removes from batch points, summed without making their maps. A point's
+// mask is the decisions' (texture and uniqueness thresholds on stored per-pixel numbers), then
+// cv::filterSpeckles: the kept pixels fall into 4-connected components whose neighbours differ by
+// at most speckleRange (16ths of a pixel), and a component of at most speckleWindowSize pixels
+// goes invalid. The values of kept pixels are the search's whatever the decisions, so only the
+// vertex set of that graph depends on the point, and it grows as uniquenessRatio falls: for one
+// textureThreshold, adding the pixels in order of their rejecting ratio to a union-find gives
+// every uniquenessRatio's components in one pass, and a walk over the components no larger than
+// the largest window sums what each window removes. One pass per textureThreshold of the batch
+// (thresholds that reject the same pixels share one), instead of a map and a filter per point;
+// a point's sums are its thresholds' sums (one pass over cells, fast_bm_batch.cc) less these.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -28,15 +28,14 @@ inline constexpr int kRatioCells = 102;
 // filter speckles share one speckleRange.
 bool SpeckleSummable(const std::vector<BmParams>& points);
 
-// For each point: its valid pixels in `region` and the sums of `terms` over them, as Decide's
-// map for the point would have them. `area`: the pixels any point may keep (rows [rows_y0,
-// rows_y1), columns of the valid ROI the search reached). Needs SpeckleSummable(points). Terms as
-// DecisionBatch::SumValid's (CV_64FC1 or CV_8UC1, the image's size, checked by the caller).
-// Exact for integer terms; the union-find adds and subtracts others in its own order (equal to
-// rounding), the same whatever the number of threads (one pass per textureThreshold, in
-// parallel over them).
-ValidSums SpeckleSums(const SearchResult& search, const std::vector<BmParams>& points,
-                      const cv::Rect& area, const cv::Rect& region,
-                      const std::vector<cv::Mat>& terms);
+// For each point: the pixels in `region` that its decisions keep and its speckle filter removes,
+// and the sums of `terms` over them (zero for a point without the filter). `area`: the pixels
+// any point may keep (rows [rows_y0, rows_y1), columns of the valid ROI the search reached).
+// Needs SpeckleSummable(points). Terms as DecisionBatch::SumValid's (CV_64FC1 or CV_8UC1, the
+// image's size, checked by the caller). Exact for integer terms; the same whatever the number
+// of threads (the passes run in parallel, each summing in its own fixed order).
+ValidSums SpeckleRemovedSums(const SearchResult& search, const std::vector<BmParams>& points,
+                             const cv::Rect& area, const cv::Rect& region,
+                             const std::vector<cv::Mat>& terms);
 
 }  // namespace stereoloop::matchers::fast_bm
