@@ -12,6 +12,11 @@
 //   FastBmBatchU / FastBmBatch2D  the 101 and 808 points as one batch (Matcher::DecideBatch)
 //                  from emptied caches: the search, then every point's valid-pixel count and the
 //                  sum of a per-pixel term over its valid pixels in one pass (SumValid);
+//   FastBmBatchSpeckle  729 points, uniquenessRatio 0..50 x textureThreshold 0..20 x
+//                  speckleWindowSize 0..200 (9 values each, speckleRange 4: bm-online's grid), as
+//                  one batch from emptied caches, summed by the union-find passes
+//                  (fast_bm_speckle_sums.h); FastBmBatchSpeckleMaps the same batch summed map by
+//                  map (DecisionBatch::SumValid's default: a map and a filter per point);
 //   OpenLoopFrame / OnlineFrame  one AdaptiveMatcher::Compute per frame on fast-bm, frames
 //                  cycling through eight exposures of the scene (a new search each frame): in
 //                  fixed mode (the open loop), and adaptive with fast-bm's online preset
@@ -303,11 +308,31 @@ void Register(const BenchScene& s, int threads) {
       sweep_2d.push_back(p);
     }
   }
-  for (const auto& [name, points] :
-       {std::pair{"FastBmBatchU", sweep_u}, std::pair{"FastBmBatch2D", sweep_2d}}) {
+  std::vector<ParameterSet> speckle_grid;
+  for (int i = 0; i < 9; ++i) {
+    for (int j = 0; j < 9; ++j) {
+      for (int k = 0; k < 9; ++k) {
+        ParameterSet p = base;
+        p["uniquenessRatio"] = (50 * i + 4) / 8;  // 0, 6, 13, ... 50, rounded.
+        p["textureThreshold"] = (20 * j + 4) / 8;
+        p["speckleWindowSize"] = 25 * k;
+        p["speckleRange"] = 4;
+        speckle_grid.push_back(p);
+      }
+    }
+  }
+  struct BatchRow {
+    const char* name;
+    const std::vector<ParameterSet>* points;
+    bool maps;  // Summed map by map (DecisionBatch::SumValid's default), not by the batch.
+  };
+  for (const BatchRow& row : {BatchRow{"FastBmBatchU", &sweep_u, false},
+                              BatchRow{"FastBmBatch2D", &sweep_2d, false},
+                              BatchRow{"FastBmBatchSpeckle", &speckle_grid, false},
+                              BatchRow{"FastBmBatchSpeckleMaps", &speckle_grid, true}}) {
     benchmark::RegisterBenchmark(
-        (name + suffix).c_str(),
-        [&s, threads, points = points](benchmark::State& st) {
+        (row.name + suffix).c_str(),
+        [&s, threads, maps = row.maps, points = *row.points](benchmark::State& st) {
           const StereoPair& pair = Pair(s);
           matchers::FastBm m;
           const cv::Mat term(pair.size(), CV_64FC1, cv::Scalar::all(1.0));
@@ -316,7 +341,8 @@ void Register(const BenchScene& s, int threads) {
             for (auto _ : st) {
               EmptyCaches(&m);
               const auto batch = m.DecideBatch(pair, points);
-              benchmark::DoNotOptimize(batch->SumValid(whole, {term}));
+              benchmark::DoNotOptimize(maps ? batch->DecisionBatch::SumValid(whole, {term})
+                                            : batch->SumValid(whole, {term}));
             }
           });
         })

@@ -86,6 +86,27 @@ bool Neighbour(const Plant& plant, const std::vector<double>& x, int axis, int d
   return true;
 }
 
+// The product of values[a] on axes[a] (the other coordinates those of grid->front()), in raster
+// order (the last axis fastest), each point snapped and appended to `grid` unless in `seen`.
+void AppendProduct(const Plant& plant, const std::vector<int>& axes,
+                   const std::vector<std::vector<double>>& values,
+                   std::vector<std::vector<double>>* grid, std::set<std::vector<double>>* seen) {
+  if (axes.empty()) return;
+  const std::vector<double> centre = grid->front();
+  std::vector<std::size_t> pos(axes.size(), 0);
+  for (;;) {
+    std::vector<double> p = centre;
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      p[static_cast<std::size_t>(axes[a])] = values[a][pos[a]];
+    }
+    p = plant.Snap(p);
+    if (seen->insert(p).second) grid->push_back(std::move(p));
+    std::size_t a = axes.size();
+    while (a > 0 && ++pos[a - 1] == values[a - 1].size()) pos[--a] = 0;
+    if (a == 0) return;
+  }
+}
+
 // The smallest move of Minimize's pattern search on a real axis [fraction of the box].
 constexpr double kSmallestRealStep = 1e-4;
 
@@ -120,7 +141,7 @@ void FrameSearchController::SetOptions(const std::map<std::string, std::string>&
                                 std::string(kFrameSearchName) + " option ");
 }
 
-bool FrameSearchController::IsValid(const Plant& plant, std::string* error) const {
+bool FrameSearchController::IsValid(const Plant& /*plant*/, std::string* error) const {
   std::string why;
   if (!options_.IsValid(&why)) {
     if (error) *error = std::string(kFrameSearchName) + " option " + why;
@@ -158,18 +179,7 @@ std::vector<std::vector<double>> FrameSearchController::DecisionGrid(
   for (int i : axes) fallback[static_cast<std::size_t>(i)] = start[static_cast<std::size_t>(i)];
   fallback = plant.Snap(fallback);
   if (seen.insert(fallback).second) grid.push_back(std::move(fallback));
-  std::vector<std::size_t> pos(axes.size(), 0);
-  while (!axes.empty()) {
-    std::vector<double> p = grid.front();
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      p[static_cast<std::size_t>(axes[a])] = values[a][pos[a]];
-    }
-    p = plant.Snap(p);
-    if (seen.insert(p).second) grid.push_back(std::move(p));
-    std::size_t a = axes.size();
-    while (a > 0 && ++pos[a - 1] == values[a - 1].size()) pos[--a] = 0;
-    if (a == 0) break;
-  }
+  AppendProduct(plant, axes, values, &grid, &seen);
   return grid;
 }
 
@@ -204,18 +214,7 @@ std::vector<std::vector<double>> FrameSearchController::RefinedGrid(
   }
   std::vector<std::vector<double>> grid = {centre};
   std::set<std::vector<double>> seen = {centre};
-  std::vector<std::size_t> pos(axes.size(), 0);
-  while (!axes.empty()) {
-    std::vector<double> p = centre;
-    for (std::size_t a = 0; a < axes.size(); ++a) {
-      p[static_cast<std::size_t>(axes[a])] = values[a][pos[a]];
-    }
-    p = plant.Snap(p);
-    if (seen.insert(p).second) grid.push_back(std::move(p));
-    std::size_t a = axes.size();
-    while (a > 0 && ++pos[a - 1] == values[a - 1].size()) pos[--a] = 0;
-    if (a == 0) break;
-  }
+  AppendProduct(plant, axes, values, &grid, &seen);
   return grid;
 }
 
@@ -234,7 +233,8 @@ std::optional<Evaluation> FrameSearchController::SearchAt(Plant& plant,
 }
 
 int FrameSearchController::FrameEvaluations(const Plant& plant) const {
-  const int grid = static_cast<int>(DecisionGrid(plant, plant.DefaultPoint()).size());
+  // At the start the grid holds the start itself; elsewhere also the start's decisions (+1).
+  const int grid = static_cast<int>(DecisionGrid(plant, plant.DefaultPoint()).size()) + 1;
   const int search = options_.refine ? 2 * grid : grid;
   return options_.structure_period > 0 ? 2 * search : search;
 }

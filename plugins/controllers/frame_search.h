@@ -43,8 +43,9 @@ struct FrameSearchOptions {
   // Whether each grid is followed by a finer one around its best point: `values` points per
   // decision axis spanning one coarse spacing either side (lattice values, without repeats).
   // The coarse grid of uniquenessRatio 0..50 steps by about 6; the fine one by 1 or 2, which is
-  // where a speckle filter's removed outliers can be traded for density.
-  bool refine = false;
+  // where the outliers a speckle filter removes can be traded for density. On Study 7's tuning
+  // scenes it lowered gt-bad-2 on one sequence more (15 of 16) at twice the points.
+  bool refine = true;
 
   bool IsValid(std::string* error) const;
 };

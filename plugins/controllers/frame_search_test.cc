@@ -63,6 +63,54 @@ TEST_F(FrameSearchTest, TheGridSpansTheDecisionAxesAtTheStructureOfThePoint) {
   EXPECT_EQ(*u.rbegin(), 50.0);
 }
 
+TEST_F(FrameSearchTest, EveryGridHoldsTheStartsDecisionsAtItsStructure) {
+  // Off the start, the grid still offers the start's decisions (uniquenessRatio 15 is off the
+  // 5-value grid), so a frame never has to take a point it measures worse than those.
+  const auto plant = Plant();
+  FrameSearchController c;
+  c.SetOptions({{"values", "5"}});
+  const std::vector<double> start = plant->DefaultPoint();
+  const std::vector<double> x = plant->Snap({0.9, 0.9, 0.1});
+  const auto grid = c.DecisionGrid(*plant, x);
+  ASSERT_GE(grid.size(), 2u);
+  EXPECT_EQ(grid.front(), x);
+  EXPECT_EQ(grid[1], plant->Snap({start[0], start[1], x[2]}));
+  EXPECT_EQ(grid.size(), 2u + 5u * 5u);
+}
+
+TEST_F(FrameSearchTest, TheRefinedGridSpansOneCoarseSpacingAroundItsCentre) {
+  const auto plant = Plant();
+  FrameSearchController c;
+  c.SetOptions({{"values", "5"}});
+  // uniquenessRatio 0..50 in 5 values: a coarse spacing of 12.5; at 25 the fine values are
+  // 12.5 apart around it: 12 or 13 .. 37 or 38, five of them.
+  std::vector<double> x = plant->DefaultPoint();
+  const auto params = [&](const std::vector<double>& p) { return plant->ToParameters(p); };
+  x = plant->Snap({0.5, x[1], x[2]});
+  ASSERT_EQ(params(x).at("uniquenessRatio"), 25.0);
+  const auto fine = c.RefinedGrid(*plant, x);
+  EXPECT_EQ(fine.front(), x);
+  std::set<std::vector<double>> distinct(fine.begin(), fine.end());
+  EXPECT_EQ(distinct.size(), fine.size());
+  std::set<double> u;
+  for (const auto& p : fine) {
+    EXPECT_EQ(p[2], x[2]) << "the structure stays";
+    u.insert(params(p).at("uniquenessRatio"));
+  }
+  EXPECT_EQ(u.size(), 5u);
+  EXPECT_GE(*u.begin(), 12.0);
+  EXPECT_LE(*u.begin(), 13.0);
+  EXPECT_GE(*u.rbegin(), 37.0);
+  EXPECT_LE(*u.rbegin(), 38.0);
+  // At the end of an axis the values stop there, without repeats.
+  const auto edge = c.RefinedGrid(*plant, plant->Snap({0.0, x[1], x[2]}));
+  std::set<double> low;
+  for (const auto& p : edge) low.insert(params(p).at("uniquenessRatio"));
+  EXPECT_EQ(*low.begin(), 0.0);
+  EXPECT_LE(*low.rbegin(), 13.0);
+  EXPECT_LT(low.size(), 5u);
+}
+
 TEST_F(FrameSearchTest, FramesMoveTheStructureByOneStepAtMostAndWithinTheirBound) {
   const PhotometricSchedule schedule = PhotometricSchedule::Parse("frames=6,exposure=1:0.5");
   std::vector<StereoPair> frames;
