@@ -12,9 +12,9 @@
 //   FastBmBatchU / FastBmBatch2D  the 101 and 808 points as one batch (Matcher::DecideBatch)
 //                  from emptied caches: the search, then every point's valid-pixel count and the
 //                  sum of a per-pixel term over its valid pixels in one pass (SumValid);
-//   FastBmBatchSpeckle  729 points, uniquenessRatio 0..50 x textureThreshold 0..20 x
-//                  speckleWindowSize 0..200 (9 values each, speckleRange 4: bm-online's grid), as
-//                  one batch from emptied caches, summed by the union-find passes
+//   FastBmBatchSpeckle  81 points, uniquenessRatio 0..50 x speckleWindowSize 0..200 (9 values
+//                  each, speckleRange 4: bm-online's coarse grid), as one batch from emptied
+//                  caches, summed by the union-find pass
 //                  (fast_bm_speckle_sums.h); FastBmBatchSpeckleMaps the same batch summed map by
 //                  map (DecisionBatch::SumValid's default: a map and a filter per point);
 //   OpenLoopFrame / OnlineFrame  one AdaptiveMatcher::Compute per frame on fast-bm, frames
@@ -310,15 +310,12 @@ void Register(const BenchScene& s, int threads) {
   }
   std::vector<ParameterSet> speckle_grid;
   for (int i = 0; i < 9; ++i) {
-    for (int j = 0; j < 9; ++j) {
-      for (int k = 0; k < 9; ++k) {
-        ParameterSet p = base;
-        p["uniquenessRatio"] = (50 * i + 4) / 8;  // 0, 6, 13, ... 50, rounded.
-        p["textureThreshold"] = (20 * j + 4) / 8;
-        p["speckleWindowSize"] = 25 * k;
-        p["speckleRange"] = 4;
-        speckle_grid.push_back(p);
-      }
+    for (int k = 0; k < 9; ++k) {
+      ParameterSet p = base;
+      p["uniquenessRatio"] = (50 * i + 4) / 8;  // 0, 6, 13, ... 50, rounded.
+      p["speckleWindowSize"] = 25 * k;
+      p["speckleRange"] = 4;
+      speckle_grid.push_back(p);
     }
   }
   struct BatchRow {

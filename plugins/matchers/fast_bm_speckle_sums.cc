@@ -70,21 +70,24 @@ AreaPixels ReadArea(const SearchResult& search, const cv::Rect& area) {
 }
 
 // One pass for one textureThreshold: a union-find over the pixels kept so far, with each root's
-// size (what the filter counts, inside the region or not) and its pixels (a list), and the list
-// of the roots no larger than the largest window: the components some point's filter removes.
-// Only those are summed, when asked, so a pass reads no term of a pixel that stays.
+// size (what the filter counts, inside the region or not), and for the components no larger than
+// the largest window their sums (count and terms over the region), kept by size: by_size[s] is
+// the sum over the components of s pixels. What window W removes is then by_size[1..W], however
+// many components there are: a map where most pixels are speckles (a street scene at
+// speckleRange 4) costs no more per uniquenessRatio than one with a few.
 class SpecklePass {
  public:
-  SpecklePass(const AreaPixels& a, int range, std::vector<int> windows)
-      : a_(a), range_(range), windows_(std::move(windows)),
-        largest_(windows_.empty() ? 0 : windows_.back()) {
+  SpecklePass(const AreaPixels& a, const cv::Rect& region, const std::vector<cv::Mat>& terms,
+              int range, std::vector<int> windows)
+      : a_(a), region_(region), terms_(terms), range_(range), windows_(std::move(windows)),
+        largest_(windows_.empty() ? 0 : windows_.back()), width_(terms.size() + 1) {
     const std::size_t n = a.value.size();
     parent_.assign(n, -1);
     size_.assign(n, 0);
-    last_.assign(n, -1);
-    next_.assign(n, -1);
-    small_prev_.assign(n, -1);
-    small_next_.assign(n, -1);
+    record_.assign(n, -1);
+    by_size_.assign(static_cast<std::size_t>(largest_ + 1) * width_, 0.0);
+    pixel_.resize(width_);
+    other_.resize(width_);
   }
 
   // Adds the pixels order[next, end) whose texture reaches `threshold`.
@@ -95,31 +98,18 @@ class SpecklePass {
     }
   }
 
-  // [window][1 + terms]: the count and the term sums, over `region`, of the kept pixels in
+  // [window][1 + terms]: the count and the term sums, over the region, of the kept pixels in
   // components of at most each window's size: what that window's filter removes.
-  std::vector<std::vector<double>> Removed(const cv::Rect& region,
-                                           const std::vector<cv::Mat>& terms) const {
-    std::vector<std::vector<double>> out(windows_.size(),
-                                         std::vector<double>(terms.size() + 1, 0.0));
-    for (int r = small_head_; r >= 0; r = small_next_[static_cast<std::size_t>(r)]) {
-      // The first window the component is no larger than; the larger ones follow by the prefix
-      // sum below.
-      std::vector<double>& sums = out[static_cast<std::size_t>(
-          std::lower_bound(windows_.begin(), windows_.end(), size_[static_cast<std::size_t>(r)]) -
-          windows_.begin())];
-      for (int p = r; p >= 0; p = next_[static_cast<std::size_t>(p)]) {
-        const cv::Point at = a_.ImagePoint(p);
-        if (!region.contains(at)) continue;
-        sums[0] += 1.0;
-        for (std::size_t j = 0; j < terms.size(); ++j) {
-          const cv::Mat& t = terms[j];
-          sums[j + 1] += t.type() == CV_8UC1 ? (t.ptr<uchar>(at.y)[at.x] != 0 ? 1.0 : 0.0)
-                                             : t.ptr<double>(at.y)[at.x];
-        }
+  std::vector<std::vector<double>> Removed() const {
+    std::vector<std::vector<double>> out;
+    std::vector<double> running(width_, 0.0);
+    int size = 0;
+    for (const int window : windows_) {
+      for (; size < window; ++size) {
+        const double* b = by_size_.data() + static_cast<std::size_t>(size + 1) * width_;
+        for (std::size_t j = 0; j < width_; ++j) running[j] += b[j];
       }
-    }
-    for (std::size_t w = 1; w < out.size(); ++w) {
-      for (std::size_t j = 0; j < out[w].size(); ++j) out[w][j] += out[w - 1][j];
+      out.push_back(running);
     }
     return out;
   }
@@ -140,25 +130,61 @@ class SpecklePass {
     return x;
   }
 
-  void InsertSmall(int r) {
-    small_prev_[static_cast<std::size_t>(r)] = -1;
-    small_next_[static_cast<std::size_t>(r)] = small_head_;
-    if (small_head_ >= 0) small_prev_[static_cast<std::size_t>(small_head_)] = r;
-    small_head_ = r;
-  }
-  void RemoveSmall(int r) {
-    const int prev = small_prev_[static_cast<std::size_t>(r)];
-    const int next = small_next_[static_cast<std::size_t>(r)];
-    if (prev >= 0) {
-      small_next_[static_cast<std::size_t>(prev)] = next;
-    } else {
-      small_head_ = next;
+  // Pixel p's contribution (1 and its terms inside the region, zeros outside) into `out`.
+  void PixelSums(int p, double* out) const {
+    const cv::Point at = a_.ImagePoint(p);
+    if (!region_.contains(at)) {
+      std::fill(out, out + width_, 0.0);
+      return;
     }
-    if (next >= 0) small_prev_[static_cast<std::size_t>(next)] = prev;
+    out[0] = 1.0;
+    for (std::size_t j = 0; j < terms_.size(); ++j) {
+      const cv::Mat& t = terms_[j];
+      out[j + 1] = t.type() == CV_8UC1 ? (t.ptr<uchar>(at.y)[at.x] != 0 ? 1.0 : 0.0)
+                                       : t.ptr<double>(at.y)[at.x];
+    }
   }
 
-  // The root's pixel list starts at the root itself: a root is the first pixel of its list
-  // (union by size keeps the larger list's head, which is its root).
+  // A small root's sums into `out`: its record's, or for a single pixel its contribution.
+  void CopySums(int root, double* out) const {
+    const int r = record_[static_cast<std::size_t>(root)];
+    if (r < 0) {
+      PixelSums(root, out);
+      return;
+    }
+    const double* k = records_.data() + static_cast<std::size_t>(r) * width_;
+    std::copy(k, k + width_, out);
+  }
+
+  // The root's record, made (holding its pixel's contribution) if it is a single pixel. Valid
+  // until the next record is made.
+  double* EnsureRecord(int root) {
+    int& r = record_[static_cast<std::size_t>(root)];
+    if (r < 0) {
+      if (!free_.empty()) {
+        r = free_.back();
+        free_.pop_back();
+      } else {
+        r = static_cast<int>(records_.size() / width_);
+        records_.resize(records_.size() + width_);
+      }
+      PixelSums(root, records_.data() + static_cast<std::size_t>(r) * width_);
+    }
+    return records_.data() + static_cast<std::size_t>(r) * width_;
+  }
+
+  void FreeRecord(int root) {
+    int& r = record_[static_cast<std::size_t>(root)];
+    if (r >= 0) free_.push_back(r);
+    r = -1;
+  }
+
+  // by_size_[size] += sign * sums.
+  void Bucket(int size, const double* sums, double sign) {
+    double* b = by_size_.data() + static_cast<std::size_t>(size) * width_;
+    for (std::size_t j = 0; j < width_; ++j) b[j] += sign * sums[j];
+  }
+
   void Union(int p, int q) {
     int rp = Find(p), rq = Find(q);
     if (rp == rq) return;
@@ -167,20 +193,34 @@ class SpecklePass {
       std::swap(rp, rq);
       std::swap(sp, sq);
     }
-    if (sq <= largest_) RemoveSmall(rq);
-    if (sp <= largest_ && sp + sq > largest_) RemoveSmall(rp);
     parent_[static_cast<std::size_t>(rq)] = rp;
     size_[static_cast<std::size_t>(rp)] = sp + sq;
-    next_[static_cast<std::size_t>(last_[static_cast<std::size_t>(rp)])] = rq;
-    last_[static_cast<std::size_t>(rp)] = last_[static_cast<std::size_t>(rq)];
+    if (sq > largest_) return;  // Both parts were larger than every window: no sums kept.
+    // The smaller part leaves its size's sums; its own are in other_ from here on.
+    CopySums(rq, other_.data());
+    Bucket(sq, other_.data(), -1.0);
+    FreeRecord(rq);
+    if (sp > largest_) return;  // It joins a component larger than every window.
+    if (sp + sq > largest_) {   // Both leave: the merged component outgrows every window.
+      CopySums(rp, pixel_.data());
+      Bucket(sp, pixel_.data(), -1.0);
+      FreeRecord(rp);
+      return;
+    }
+    double* merged = EnsureRecord(rp);
+    Bucket(sp, merged, -1.0);
+    for (std::size_t j = 0; j < width_; ++j) merged[j] += other_[j];
+    Bucket(sp + sq, merged, 1.0);
   }
 
   void Add(int p) {
     const std::size_t i = static_cast<std::size_t>(p);
     parent_[i] = p;
     size_[i] = 1;
-    last_[i] = p;
-    if (largest_ >= 1) InsertSmall(p);
+    if (largest_ >= 1) {
+      PixelSums(p, pixel_.data());
+      Bucket(1, pixel_.data(), 1.0);
+    }
     // filterSpeckles' edges: 4-neighbours, both kept, values within speckleRange. The border
     // of the layout is never kept.
     const short v = a_.value[i];
@@ -193,17 +233,21 @@ class SpecklePass {
   }
 
   const AreaPixels& a_;
+  const cv::Rect region_;
+  const std::vector<cv::Mat>& terms_;
   const int range_;
   const std::vector<int> windows_;  // Increasing, each >= 1.
   const int largest_;               // The largest window, 0 for none.
+  const std::size_t width_;         // Of a sums row: count, then the terms.
   int next_pixel_ = 0;              // Position in a_.order of the next pixel to consider.
   std::vector<int> parent_;         // -1: not kept (yet).
   std::vector<int> size_;           // At roots.
-  std::vector<int> last_;           // At roots: the last pixel of the component's list.
-  std::vector<int> next_;           // The next pixel of the list, -1 at the end.
-  // The roots of at most `largest_` pixels, a doubly linked list.
-  int small_head_ = -1;
-  std::vector<int> small_prev_, small_next_;
+  // At roots of components of 2..largest_ pixels: their sums' record; -1 otherwise.
+  std::vector<int> record_;
+  std::vector<double> records_;  // [record][width_].
+  std::vector<int> free_;        // Records no longer used.
+  std::vector<double> by_size_;  // [size 0..largest_][width_]: the small components' sums.
+  std::vector<double> pixel_, other_;  // Scratch rows.
 };
 
 }  // namespace
@@ -260,7 +304,7 @@ ValidSums SpeckleRemovedSums(const SearchResult& search, const std::vector<BmPar
       for (std::size_t k : members) windows.push_back(points[k].speckle_window_size);
       std::sort(windows.begin(), windows.end());
       windows.erase(std::unique(windows.begin(), windows.end()), windows.end());
-      SpecklePass pass(pixels, range, std::move(windows));
+      SpecklePass pass(pixels, region, terms, range, std::move(windows));
       std::vector<std::vector<double>> removed;
       int removed_at = -1;  // The uniquenessRatio `removed` was summed at.
       for (std::size_t k : members) {
@@ -269,7 +313,7 @@ ValidSums SpeckleRemovedSums(const SearchResult& search, const std::vector<BmPar
           pass.AddUpTo(pixels.first_below[static_cast<std::size_t>(
                            std::min(p.uniqueness_ratio, kRatioCells - 1))],
                        threshold);
-          removed = pass.Removed(region, terms);
+          removed = pass.Removed();
           removed_at = p.uniqueness_ratio;
         }
         const std::vector<double>& mine = removed[pass.WindowIndex(p.speckle_window_size)];

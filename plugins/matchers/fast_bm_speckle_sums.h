@@ -5,8 +5,8 @@
 // goes invalid. The values of kept pixels are the search's whatever the decisions, so only the
 // vertex set of that graph depends on the point, and it grows as uniquenessRatio falls: for one
 // textureThreshold, adding the pixels in order of their rejecting ratio to a union-find gives
-// every uniquenessRatio's components in one pass, and a walk over the components no larger than
-// the largest window sums what each window removes. One pass per textureThreshold of the batch
+// every uniquenessRatio's components in one pass, and the sums of the components no larger than
+// the largest window, kept by size as they merge, give what each window removes. One pass per textureThreshold of the batch
 // (thresholds that reject the same pixels share one), instead of a map and a filter per point;
 // a point's sums are its thresholds' sums (one pass over cells, fast_bm_batch.cc) less these.
 #pragma once
