@@ -14,9 +14,8 @@ ground truth (gt-bad-2, gt-density, gt-err-2):
 
   open loop     fixed parameters: OpenCV's defaults, the start point of every loop;
   frame-search  `stereoloop track` with no loop flags, i.e. fast-bm's online preset bm-online: on
-                every frame a 9 x 9 x 9 grid of uniquenessRatio x textureThreshold x
-                speckleWindowSize decided in one batch on the frame's search, then a finer grid
-                around its best point, every tenth search also the same with blockSize one step
+                every frame a 9 x 9 grid of uniquenessRatio x speckleWindowSize decided in one
+                batch on the frame's search, then a finer grid around its best point, every tenth search also the same with blockSize one step
                 away, minimising search-predicted-bad-2 subject to search-predicted-wrong-2 no
                 higher than at the start point on the same frame;
   online es p8  `stereoloop track --preset p8-voxels`: extremum seeking on uniquenessRatio, one
@@ -134,8 +133,8 @@ def sequence_means(r, strategy):
     return {g: mean([f[g] for f in r[strategy]]) for g in GT}
 
 
-def report(runs, scenes, frames, budget, strategies):
-    lines = [f"Frames per sequence: {frames}; scenes: {', '.join(scenes)} (test scenes of the "
+def report(runs, scenes, frames, budget, strategies, role="test"):
+    lines = [f"Frames per sequence: {frames}; scenes: {', '.join(scenes)} ({role} scenes of the "
              f"confidence study); matcher {MATCHER}; re-tune budget {budget}.", "",
              "Mean over frames, per sequence: gt-bad-2 [%] (gt-density [%], gt-err-2 [%]). Lower "
              "gt-bad-2 is better.", "",
@@ -225,7 +224,8 @@ def main():
             sys.stderr.flush()
     if tty:
         sys.stderr.write("\n")
-    text = report(runs, scenes, frames, args.budget, strategies)
+    text = report(runs, scenes, frames, args.budget, strategies,
+                  "training" if args.scenes == "tuning" else "test")
     if args.options or args.loop:
         text = (f"frame-search options over bm-online's: {args.options or '(none)'}; "
                 f"track flags: {args.loop or '(none)'}\n\n" + text)

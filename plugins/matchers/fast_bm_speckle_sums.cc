@@ -185,51 +185,66 @@ class SpecklePass {
     for (std::size_t j = 0; j < width_; ++j) b[j] += sign * sums[j];
   }
 
-  void Union(int p, int q) {
-    int rp = Find(p), rq = Find(q);
-    if (rp == rq) return;
-    int sp = size_[static_cast<std::size_t>(rp)], sq = size_[static_cast<std::size_t>(rq)];
-    if (sp < sq) {
-      std::swap(rp, rq);
-      std::swap(sp, sq);
-    }
-    parent_[static_cast<std::size_t>(rq)] = rp;
-    size_[static_cast<std::size_t>(rp)] = sp + sq;
-    if (sq > largest_) return;  // Both parts were larger than every window: no sums kept.
-    // The smaller part leaves its size's sums; its own are in other_ from here on.
-    CopySums(rq, other_.data());
-    Bucket(sq, other_.data(), -1.0);
-    FreeRecord(rq);
-    if (sp > largest_) return;  // It joins a component larger than every window.
-    if (sp + sq > largest_) {   // Both leave: the merged component outgrows every window.
-      CopySums(rp, pixel_.data());
-      Bucket(sp, pixel_.data(), -1.0);
-      FreeRecord(rp);
-      return;
-    }
-    double* merged = EnsureRecord(rp);
-    Bucket(sp, merged, -1.0);
-    for (std::size_t j = 0; j < width_; ++j) merged[j] += other_[j];
-    Bucket(sp + sq, merged, 1.0);
-  }
-
+  // Adds pixel p and joins it with its neighbours' components in one step, so that a pixel that
+  // lands in a component larger than every window (most pixels of a textured scene) costs no
+  // sums at all: only the small components it absorbs leave their sizes' sums.
   void Add(int p) {
     const std::size_t i = static_cast<std::size_t>(p);
     parent_[i] = p;
     size_[i] = 1;
-    if (largest_ >= 1) {
-      PixelSums(p, pixel_.data());
-      Bucket(1, pixel_.data(), 1.0);
-    }
     // filterSpeckles' edges: 4-neighbours, both kept, values within speckleRange. The border
     // of the layout is never kept.
+    int roots[4];
+    int n = 0;
     const short v = a_.value[i];
     for (const int q : {p - 1, p + 1, p - a_.stride, p + a_.stride}) {
-      if (parent_[static_cast<std::size_t>(q)] >= 0 &&
-          std::abs(v - a_.value[static_cast<std::size_t>(q)]) <= range_) {
-        Union(p, q);
+      if (parent_[static_cast<std::size_t>(q)] < 0 ||
+          std::abs(v - a_.value[static_cast<std::size_t>(q)]) > range_) {
+        continue;
+      }
+      const int r = Find(q);
+      if (std::find(roots, roots + n, r) == roots + n) roots[n++] = r;
+    }
+    int total = 1;
+    int big = p;  // The new root: the largest component's (union by size).
+    for (int k = 0; k < n; ++k) {
+      total += size_[static_cast<std::size_t>(roots[k])];
+      if (big == p || size_[static_cast<std::size_t>(roots[k])] > size_[static_cast<std::size_t>(big)]) {
+        big = roots[k];
       }
     }
+    if (total <= largest_) {
+      // Still small: one record holds the merged sums, in the bucket of its new size.
+      double* merged = EnsureRecord(big);  // No record is made below: it stays valid.
+      if (big != p) {
+        Bucket(size_[static_cast<std::size_t>(big)], merged, -1.0);
+        for (int k = 0; k < n; ++k) {
+          if (roots[k] == big) continue;
+          CopySums(roots[k], other_.data());
+          Bucket(size_[static_cast<std::size_t>(roots[k])], other_.data(), -1.0);
+          for (std::size_t j = 0; j < width_; ++j) merged[j] += other_[j];
+          FreeRecord(roots[k]);
+        }
+        PixelSums(p, other_.data());
+        for (std::size_t j = 0; j < width_; ++j) merged[j] += other_[j];
+      }
+      Bucket(total, merged, 1.0);
+    } else {
+      // Larger than every window: the small parts leave their sizes' sums; nothing is kept.
+      for (int k = 0; k < n; ++k) {
+        const int r = roots[k];
+        if (size_[static_cast<std::size_t>(r)] <= largest_) {
+          CopySums(r, other_.data());
+          Bucket(size_[static_cast<std::size_t>(r)], other_.data(), -1.0);
+        }
+        FreeRecord(r);
+      }
+    }
+    for (int k = 0; k < n; ++k) {
+      if (roots[k] != big) parent_[static_cast<std::size_t>(roots[k])] = big;
+    }
+    if (big != p) parent_[i] = big;
+    size_[static_cast<std::size_t>(big)] = total;
   }
 
   const AreaPixels& a_;
