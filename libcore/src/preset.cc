@@ -24,6 +24,7 @@ std::vector<Preset> BuiltInPresets() {
        "nlopt:LN_SBPLX",
        {},
        {"speckleRange=4"},
+       {},
        {}},
       {"bm-expected-error",
        "Study 6's loop for block matching (docs/results.md): bayes (Study 8's most "
@@ -38,7 +39,8 @@ std::vector<Preset> BuiltInPresets() {
        "bayes",
        {},
        {"speckleRange=4"},
-       {"opencv-bm", "fast-bm"}},
+       {"opencv-bm", "fast-bm"},
+       {}},
       {"sgbm-expected-error",
        "Study 6's loop for semi-global matching: bayes from OpenCV's sample parameters "
        "(samples/cpp/stereo_match.cpp) on blockSize 3..15, P1 50..1000, P2 400..4000, "
@@ -55,6 +57,7 @@ std::vector<Preset> BuiltInPresets() {
        {},
        {"blockSize=5", "P1=200", "P2=800", "uniquenessRatio=10", "speckleWindowSize=100",
         "speckleRange=2", "disp12MaxDiff=1", "preFilterCap=63", "mode=0"},
+       {},
        {}},
       {"bm-online",
        "track's and AdaptiveMatcher's loop for fast-bm (Study 7, docs/results.md): "
@@ -81,6 +84,7 @@ std::vector<Preset> BuiltInPresets() {
        kDefaultController,
        {},
        {},
+       {},
        {}},
       {"paper",
        "the paper's SISO loop: extremum seeking on uniquenessRatio (0..100) minimising the "
@@ -90,6 +94,7 @@ std::vector<Preset> BuiltInPresets() {
        {},
        "es",
        {"preset=paper"},
+       {},
        {},
        {}},
   };

@@ -86,7 +86,6 @@ class SpecklePass {
     size_.assign(n, 0);
     record_.assign(n, -1);
     by_size_.assign(static_cast<std::size_t>(largest_ + 1) * width_, 0.0);
-    pixel_.resize(width_);
     other_.resize(width_);
   }
 
@@ -262,7 +261,7 @@ class SpecklePass {
   std::vector<double> records_;  // [record][width_].
   std::vector<int> free_;        // Records no longer used.
   std::vector<double> by_size_;  // [size 0..largest_][width_]: the small components' sums.
-  std::vector<double> pixel_, other_;  // Scratch rows.
+  std::vector<double> other_;  // A scratch row: a component's sums on their way into another's.
 };
 
 }  // namespace
