@@ -71,6 +71,26 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
+class Progress:
+    """Progress and time left of a study's jobs on stderr, when stderr is a terminal (quiet
+    otherwise): advance(label) after each job, done() at the end."""
+
+    def __init__(self, total):
+        self.total, self.count, self.start = total, 0, time.time()
+        self.tty = sys.stderr.isatty()
+
+    def advance(self, label):
+        self.count += 1
+        if self.tty:
+            eta = (time.time() - self.start) / self.count * (self.total - self.count)
+            sys.stderr.write(f"\r[{self.count}/{self.total}] {label:<42} ETA {eta:5.0f} s")
+            sys.stderr.flush()
+
+    def done(self):
+        if self.tty:
+            sys.stderr.write("\n")
+
+
 def schedule_text(name, frames):
     return f"frames={frames}," + SCHEDULES[name].format(mid=frames // 2)
 
@@ -200,18 +220,13 @@ def main():
     scenes = QUICK_SCENES if args.quick else list(SCENES)
     frames = 8 if args.quick else args.frames
     jobs = [(s, n) for s in scenes for n in SCHEDULES]
-    tty = sys.stderr.isatty()
-    start, runs = time.time(), []
-    for i, (scene, name) in enumerate(jobs):
+    progress, runs = Progress(len(jobs)), []
+    for scene, name in jobs:
         r = run_scene(args.out, scene, name, frames)
         r["schedule_name"] = name
         runs.append(r)
-        if tty:
-            eta = (time.time() - start) / (i + 1) * (len(jobs) - i - 1)
-            sys.stderr.write(f"\r[{i + 1}/{len(jobs)}] {scene}, {name:<32} ETA {eta:5.0f} s")
-            sys.stderr.flush()
-    if tty:
-        sys.stderr.write("\n")
+        progress.advance(f"{scene}, {name}")
+    progress.done()
     text = report(runs, scenes, frames)
     write_atomically(os.path.join(args.out, "report.md"), text)
     write_atomically(os.path.join(args.out, "study.json"), json.dumps(runs, indent=1))

@@ -21,7 +21,6 @@ import argparse
 import json
 import os
 import sys
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.environ.get("STEREOLOOP_DATA", os.path.join(ROOT, "..", "shared", "data"))
@@ -107,16 +106,11 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "online_oracle"))
     args = ap.parse_args()
     jobs = [(s, n, t) for s in TUNING_SCENES for n in SCHEDULES for t in (0, FRAMES - 1)]
-    tty = sys.stderr.isatty()
-    grid, start = {}, time.time()
-    for i, (scene, name, t) in enumerate(jobs):
+    progress, grid = online.Progress(len(jobs)), {}
+    for scene, name, t in jobs:
         grid[f"{scene}/{name}/{t}"] = measure(scene, schedule_text(name, FRAMES), t)
-        if tty:
-            eta = (time.time() - start) / (i + 1) * (len(jobs) - i - 1)
-            sys.stderr.write(f"\r[{i + 1}/{len(jobs)}] {scene}, {name:<32} ETA {eta:5.0f} s")
-            sys.stderr.flush()
-    if tty:
-        sys.stderr.write("\n")
+        progress.advance(f"{scene}, {name}, frame {t}")
+    progress.done()
     os.makedirs(args.out, exist_ok=True)
     write_atomically(os.path.join(args.out, "grid.json"), json.dumps(grid))
     text = report(grid)

@@ -48,7 +48,7 @@ sys.path.insert(0, os.path.join(ROOT, "experiments", "illumination"))
 import stereoloop  # noqa: E402
 from scenes import SCENES as ALL_SCENES, TEST  # noqa: E402
 # Study 4's helpers: atomic writes, means over defined values, number cells.
-from run import fmt, mean, write_atomically  # noqa: E402
+from run import Progress, fmt, mean, write_atomically  # noqa: E402
 
 SCENES = TEST[:3]
 QUICK_SCENES = SCENES[:1]
@@ -211,19 +211,14 @@ def main():
     scenes = QUICK_SCENES if args.quick else SCENES if args.scenes == "test" else TUNING_SCENES
     frames = 6 if args.quick else args.frames
     jobs = [(s, n) for s in scenes for n in SCHEDULES]
-    tty = sys.stderr.isatty()
-    start, runs = time.time(), []
-    for i, (scene, name) in enumerate(jobs):
+    progress, runs = Progress(len(jobs)), []
+    for scene, name in jobs:
         r = run_sequence(args.out, scene, name, frames, args.budget, args.options, strategies,
                          args.loop)
         r["schedule_name"] = name
         runs.append(r)
-        if tty:
-            eta = (time.time() - start) / (i + 1) * (len(jobs) - i - 1)
-            sys.stderr.write(f"\r[{i + 1}/{len(jobs)}] {scene}, {name:<32} ETA {eta:5.0f} s")
-            sys.stderr.flush()
-    if tty:
-        sys.stderr.write("\n")
+        progress.advance(f"{scene}, {name}")
+    progress.done()
     text = report(runs, scenes, frames, args.budget, strategies,
                   "training" if args.scenes == "tuning" else "test")
     if args.options or args.loop:

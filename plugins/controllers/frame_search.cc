@@ -60,6 +60,13 @@ std::vector<int> StructuralAxes(const Plant& plant) {
   return axes;
 }
 
+// The index of the lattice value nearest `v` (the first on ties); `lattice` is not empty.
+long NearestIndex(const std::vector<double>& lattice, double v) {
+  return std::min_element(lattice.begin(), lattice.end(),
+                          [&](double p, double q) { return std::abs(p - v) < std::abs(q - v); }) -
+         lattice.begin();
+}
+
 // `x` moved along `axis` in `direction` (+1 / -1) by `fraction` of the axis: on a lattice axis
 // by max(1, round(fraction * (values - 1))) lattice values, on a real axis by `fraction` of the
 // box; false past the end of the axis.
@@ -73,12 +80,9 @@ bool Neighbour(const Plant& plant, const std::vector<double>& x, int axis, int d
     if (v < 0.0 || v > 1.0) return false;
     (*out)[a] = v;
   } else {
-    const auto at = std::min_element(lattice.begin(), lattice.end(), [&](double p, double q) {
-      return std::abs(p - x[a]) < std::abs(q - x[a]);
-    });
     const long steps = std::max(
         1L, std::lround(fraction * static_cast<double>(lattice.size() - 1)));
-    const long k = (at - lattice.begin()) + static_cast<long>(direction) * steps;
+    const long k = NearestIndex(lattice, x[a]) + static_cast<long>(direction) * steps;
     if (k < 0 || k >= static_cast<long>(lattice.size())) return false;
     (*out)[a] = lattice[static_cast<std::size_t>(k)];
   }
@@ -195,12 +199,7 @@ std::vector<std::vector<double>> FrameSearchController::RefinedGrid(
     const int count = std::min(n, options_.values);
     // The coarse spacing in lattice indices, and the centre's index.
     const double spacing = static_cast<double>(n - 1) / std::max(1, count - 1);
-    const long at = std::min_element(lattice.begin(), lattice.end(),
-                                     [&](double p, double q) {
-                                       return std::abs(p - centre[static_cast<std::size_t>(i)]) <
-                                              std::abs(q - centre[static_cast<std::size_t>(i)]);
-                                     }) -
-                    lattice.begin();
+    const long at = NearestIndex(lattice, centre[static_cast<std::size_t>(i)]);
     std::vector<double> v;
     for (int k = 0; k < options_.values; ++k) {
       const double offset = -spacing + 2.0 * spacing * k / (options_.values - 1);

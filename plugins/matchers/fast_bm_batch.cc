@@ -89,7 +89,6 @@ ValidSums SearchDecisionBatch::ThresholdSums(const cv::Rect& area,
     rank_of[static_cast<std::size_t>(tex)] = static_cast<uint16_t>(r);
   }
 
-
   const std::size_t stride = terms.size() + 1;  // A cell: its count, then its sums.
   const std::size_t cells = static_cast<std::size_t>(ranks) * kRatioCells;
   const int blocks = area.area() > 0 ? (area.height + kBlockRows - 1) / kBlockRows : 0;

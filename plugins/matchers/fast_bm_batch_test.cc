@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
-#include <random>
 #include <vector>
 
 #include "matchers/fast_bm.h"
@@ -65,47 +64,6 @@ TEST(FastBmBatch, EveryMapIsComputesMap) {
   EXPECT_THROW(batch->Map(batch->size()), InvalidArgument);
 }
 
-TEST(FastBmBatch, SumsAreTheSumsOverEachPointsMask) {
-  FastBm batched, single;
-  const std::vector<ParameterSet> points = Grid(kBase);
-  const auto batch = batched.DecideBatch(Pair(), points);
-  ASSERT_TRUE(batch->MasksOnly());
-  const cv::Size size = Pair().size();
-  std::mt19937 random(7);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1);
-  for (int y = 0; y < size.height; ++y) {
-    for (int x = 0; x < size.width; ++x) noise.at<double>(y, x) = uniform(random);
-  }
-  // A region that cuts through the valid area, and the whole image.
-  for (const cv::Rect region : {cv::Rect(13, 7, 150, 120), cv::Rect(0, 0, size.width, size.height)}) {
-    cv::Mat positive;  // An indicator term: CV_8UC1, non-zero counts 1.
-    cv::compare(noise, 0.0, positive, cv::CMP_GT);
-    const ValidSums sums = batch->SumValid(region, {ones, noise, positive});
-    ASSERT_EQ(sums.count.size(), points.size());
-    for (std::size_t k = 0; k < points.size(); ++k) {
-      const Disparity d = single.Compute(Pair(), points[k]);
-      cv::Mat in_region = cv::Mat::zeros(size, CV_8UC1);
-      in_region(region).setTo(255);
-      const cv::Mat valid = d.valid & in_region;
-      EXPECT_EQ(sums.count[k], cv::countNonZero(valid)) << "point " << k;
-      EXPECT_EQ(sums.sums[k][0], sums.count[k]) << "an integer term sums exactly";
-      cv::Mat weight;
-      valid.convertTo(weight, CV_64FC1, 1.0 / 255.0);
-      EXPECT_NEAR(sums.sums[k][1], cv::sum(noise.mul(weight))[0], 1e-9)
-          << "point " << k;
-      EXPECT_EQ(sums.sums[k][2], cv::countNonZero(positive & valid)) << "point " << k;
-    }
-  }
-  // The smallest uniqueness and texture keep more pixels than the largest.
-  const ValidSums all = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
-  EXPECT_GT(all.count.front(), all.count.back());
-  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(size, CV_32FC1)}),
-               InvalidArgument);
-  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(10, 10, CV_8UC1)}),
-               InvalidArgument);
-}
-
 // The pair with noise on the right view (sigma 6 grey levels, seeded): its maps have speckles
 // of every size, so that the filter removes some components and keeps others.
 const StereoPair& NoisyPair() {
@@ -125,11 +83,27 @@ const StereoPair& NoisyPair() {
   return pair;
 }
 
-// Expects `sums` to be, for each point, the count of its map's valid pixels in `region` and
-// the sums of `terms` (ones, noise, an indicator) over them.
+// The terms every sums test adds up: ones (the count again), uniform noise in [-1, 1) (seeded)
+// and an indicator of its positive pixels (CV_8UC1: non-zero counts 1).
+struct Terms {
+  cv::Mat ones, noise, positive;
+  std::vector<cv::Mat> all() const { return {ones, noise, positive}; }
+};
+Terms MakeTerms(cv::Size size, int seed) {
+  Terms t;
+  t.ones = cv::Mat(size, CV_64FC1, cv::Scalar::all(1.0));
+  t.noise.create(size, CV_64FC1);
+  cv::theRNG().state = static_cast<uint64>(seed);
+  cv::randu(t.noise, -1.0, 1.0);
+  cv::compare(t.noise, 0.0, t.positive, cv::CMP_GT);
+  return t;
+}
+
+// Expects the batch's SumValid over `region` to be, for each point, the count of its own map's
+// valid pixels there and the sums of the terms over them.
 void ExpectSumsOverMasks(const StereoPair& pair, const std::vector<ParameterSet>& points,
-                         const ValidSums& sums, const cv::Rect& region, const cv::Mat& noise,
-                         const cv::Mat& positive) {
+                         const DecisionBatch& batch, const cv::Rect& region, const Terms& terms) {
+  const ValidSums sums = batch.SumValid(region, terms.all());
   FastBm single;
   ASSERT_EQ(sums.count.size(), points.size());
   cv::Mat in_region = cv::Mat::zeros(pair.size(), CV_8UC1);
@@ -141,20 +115,37 @@ void ExpectSumsOverMasks(const StereoPair& pair, const std::vector<ParameterSet>
     EXPECT_EQ(sums.sums[k][0], sums.count[k]) << "an integer term sums exactly";
     cv::Mat weight;
     valid.convertTo(weight, CV_64FC1, 1.0 / 255.0);
-    EXPECT_NEAR(sums.sums[k][1], cv::sum(noise.mul(weight))[0], 1e-9) << "point " << k;
-    EXPECT_EQ(sums.sums[k][2], cv::countNonZero(positive & valid)) << "point " << k;
+    EXPECT_NEAR(sums.sums[k][1], cv::sum(terms.noise.mul(weight))[0], 1e-9) << "point " << k;
+    EXPECT_EQ(sums.sums[k][2], cv::countNonZero(terms.positive & valid)) << "point " << k;
   }
+}
+
+TEST(FastBmBatch, SumsAreTheSumsOverEachPointsMask) {
+  FastBm batched;
+  const std::vector<ParameterSet> points = Grid(kBase);
+  const auto batch = batched.DecideBatch(Pair(), points);
+  ASSERT_TRUE(batch->MasksOnly());
+  const cv::Size size = Pair().size();
+  const Terms terms = MakeTerms(size, 7);
+  // A region that cuts through the valid area, and the whole image.
+  for (const cv::Rect region : {cv::Rect(13, 7, 150, 120), cv::Rect(0, 0, size.width, size.height)}) {
+    ExpectSumsOverMasks(Pair(), points, *batch, region, terms);
+  }
+  // The smallest uniqueness and texture keep more pixels than the largest.
+  const ValidSums all = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
+  EXPECT_GT(all.count.front(), all.count.back());
+  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(size, CV_32FC1)}),
+               InvalidArgument);
+  EXPECT_THROW(batch->SumValid(cv::Rect(0, 0, 10, 10), {cv::Mat(10, 10, CV_8UC1)}),
+               InvalidArgument);
 }
 
 TEST(FastBmBatch, SpeckleFilterSumsAreTheSumsOverEachPointsMask) {
   const StereoPair& pair = NoisyPair();
   const cv::Size size = pair.size();
-  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1), positive;
-  cv::theRNG().state = 5;
-  cv::randu(noise, -1.0, 1.0);
-  cv::compare(noise, 0.0, positive, cv::CMP_GT);
-  // speckleRange 0 (equal values only), 2 and 32 (two pixels); windows from 1 pixel to more
-  // the spec allows, and 0 (no filter) in the same batch.
+  const Terms terms = MakeTerms(size, 5);
+  // speckleRange 0 (equal values only), 2 and 32 (two pixels); windows from 1 pixel to the
+  // largest the spec allows, and 0 (no filter) in the same batch.
   for (int range : {0, 2, 32}) {
     std::vector<ParameterSet> points;
     for (int window : {0, 1, 4, 50, 200, 1000}) {
@@ -176,8 +167,7 @@ TEST(FastBmBatch, SpeckleFilterSumsAreTheSumsOverEachPointsMask) {
     ASSERT_FALSE(batch->MasksOnly());
     for (const cv::Rect region : {cv::Rect(13, 7, 150, 120), cv::Rect(0, 0, size.width, size.height)}) {
       SCOPED_TRACE("speckleRange " + std::to_string(range));
-      ExpectSumsOverMasks(pair, points, batch->SumValid(region, {ones, noise, positive}), region,
-                          noise, positive);
+      ExpectSumsOverMasks(pair, points, *batch, region, terms);
     }
     // The filter removed something: a window keeps fewer pixels than no filter.
     const ValidSums whole = batch->SumValid(cv::Rect(0, 0, size.width, size.height), {});
@@ -190,10 +180,7 @@ TEST(FastBmBatch, SumsWithTheLeftRightCheckAreMadeMapByMap) {
   // ranges' components one union-find's: such batches are summed over each point's map.
   const StereoPair& pair = NoisyPair();
   const cv::Size size = pair.size();
-  cv::Mat ones(size, CV_64FC1, cv::Scalar::all(1.0)), noise(size, CV_64FC1), positive;
-  cv::theRNG().state = 9;
-  cv::randu(noise, -1.0, 1.0);
-  cv::compare(noise, 0.0, positive, cv::CMP_GT);
+  const Terms terms = MakeTerms(size, 9);
   ParameterSet lr = kBase, speckle2 = kBase, speckle8 = kBase;
   lr["disp12MaxDiff"] = 1;
   speckle2["speckleWindowSize"] = speckle8["speckleWindowSize"] = 20;
@@ -204,8 +191,7 @@ TEST(FastBmBatch, SumsWithTheLeftRightCheckAreMadeMapByMap) {
     FastBm batched;
     const auto batch = batched.DecideBatch(pair, points);
     const cv::Rect region(3, 4, 170, 130);
-    ExpectSumsOverMasks(pair, points, batch->SumValid(region, {ones, noise, positive}), region,
-                        noise, positive);
+    ExpectSumsOverMasks(pair, points, *batch, region, terms);
     EXPECT_THROW(batch->SumValid(region, {cv::Mat(size, CV_32FC1)}), InvalidArgument);
   }
 }

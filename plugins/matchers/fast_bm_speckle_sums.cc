@@ -25,6 +25,8 @@ struct AreaPixels {
   // begin, so that the pixels kept at u (ratio > u) are order[0, first_below[u]).
   std::vector<int> order;
   std::vector<int> first_below;
+  // below[t]: the area's pixels with a texture sum < t, t in 0..65536.
+  std::vector<int> below;
 
   cv::Point ImagePoint(int p) const {
     return {area.x + p % stride - 1, area.y + p / stride - 1};
@@ -40,6 +42,7 @@ AreaPixels ReadArea(const SearchResult& search, const cv::Rect& area) {
   a.texture.assign(n, 0);
   std::vector<uchar> cell(n, 0);
   std::vector<int> count(kRatioCells, 0);
+  a.below.assign(65537, 0);
   for (int y = 0; y < area.height; ++y) {
     const short* v = search.disparity16.ptr<short>(area.y + y) + area.x;
     const ushort* t = search.texture.ptr<ushort>(area.y + y) + area.x;
@@ -50,8 +53,10 @@ AreaPixels ReadArea(const SearchResult& search, const cv::Rect& area) {
       a.texture[i] = t[x];
       cell[i] = static_cast<uchar>(std::min<int>(r[x], kRatioCells - 1));
       ++count[cell[i]];
+      ++a.below[static_cast<std::size_t>(t[x]) + 1];
     }
   }
+  for (std::size_t t = 1; t < a.below.size(); ++t) a.below[t] += a.below[t - 1];
   // Counting sort, cells from the largest down.
   std::vector<int> at(kRatioCells, 0);
   for (int c = kRatioCells - 2, pos = count[kRatioCells - 1]; c >= 0; --c) {
@@ -292,16 +297,10 @@ ValidSums SpeckleRemovedSums(const SearchResult& search, const std::vector<BmPar
   // The filtering points by the pixels their textureThreshold rejects: one pass each. Two
   // thresholds with no texture sum of the area between them reject the same pixels (on most
   // scenes every textureThreshold of a grid over 0..20 does: the passes of a grid are one).
-  std::vector<int> below(65537, 0);  // below[t]: the area's pixels with a texture sum < t.
-  for (int y = 0; y < area.height; ++y) {
-    const ushort* t = search.texture.ptr<ushort>(area.y + y) + area.x;
-    for (int x = 0; x < area.width; ++x) ++below[static_cast<std::size_t>(t[x]) + 1];
-  }
-  for (std::size_t t = 1; t < below.size(); ++t) below[t] += below[t - 1];
   std::map<int, std::vector<std::size_t>> by_threshold;  // Keyed by the rejected pixels' count.
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (!Filters(points[k])) continue;
-    by_threshold[below[static_cast<std::size_t>(points[k].texture_threshold)]].push_back(k);
+    by_threshold[pixels.below[static_cast<std::size_t>(points[k].texture_threshold)]].push_back(k);
   }
   std::vector<std::pair<int, std::vector<std::size_t>>> groups(by_threshold.begin(),
                                                                by_threshold.end());
