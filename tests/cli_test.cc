@@ -158,6 +158,18 @@ TEST(CliPluginsTest, JsonHasEachMatchersParameters) {
 
 // ---- match ------------------------------------------------------------------------------------
 
+// A matcher without costs gets the disparity-only model, and the report says so.
+TEST(CliMatchTest, AMatcherWithoutCostsGetsTheDisparityOnlyModel) {
+  const fs::path out = MakeTempDir("cli-match-sgbm");
+  const CommandResult r = RunCli(std::string("match ") + kScene +
+                                 " --matcher opencv-sgbm --set numDisparities=32 --out " +
+                                 Quote(out));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("confidence: confidence-sgbm.yml (disparity-only features: "
+                                  "opencv-sgbm exposes no matching costs)"));
+  EXPECT_EQ(ReadJson(out / "metrics.json")["confidence_model"]["file"], "confidence-sgbm.yml");
+}
+
 TEST(CliMatchTest, WritesEveryFileWithSaneMetrics) {
   const fs::path out = MakeTempDir("cli-match");
   const CommandResult r = RunCli(std::string("match ") + kScene + " " + kBm + " --out " +
@@ -171,9 +183,9 @@ TEST(CliMatchTest, WritesEveryFileWithSaneMetrics) {
   }
   // Nothing else, in particular no temporary left by the atomic writes.
   EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 7);
-  // opencv-bm exposes no costs: the report names the disparity-only model.
-  EXPECT_THAT(r.output, HasSubstr("confidence: confidence-bm.yml (disparity-only features: "
-                                  "opencv-bm exposes no matching costs)"));
+  // opencv-bm's costs come from its twin fast-bm: the report names the cost model.
+  EXPECT_THAT(r.output, HasSubstr("confidence: confidence-bm-costs.yml (disparity and "
+                                  "matching-cost features)"));
   // The segmentation is binary and has the image's size.
   const cv::Mat seg = cv::imread((out / "segmentation.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(seg.type(), CV_8UC1);

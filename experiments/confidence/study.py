@@ -3,7 +3,8 @@
 objectives, for BM and SGBM, judged by ground truth on scenes the model was not trained on.
 
 Usage: experiments/confidence/study.py [--out DIR] [--family bm|sgbm ...] [--quick] [--no-tune]
-                                        [--controller NAME]
+                                        [--controller NAME] [--scenes all|training|test]
+                                        [--loop "TUNE FLAGS"]
 
 1. Grid. Per scene and family, one `stereoloop sweep` over a grid of the family's actuators
    records every metric (GT-free, the confidence's predictions, GT) at every point; the
@@ -19,7 +20,8 @@ Usage: experiments/confidence/study.py [--out DIR] [--family bm|sgbm ...] [--qui
    the same way.
 
 The split (scenes.py) was fixed before any result: FIT and CALIBRATION trained the model, TEST
-judges it. Writes OUT/report.md and OUT/study.json; prints the report.
+judges it. A loop is chosen on the training scenes (`--scenes training --loop "--objective ...
+--constraint ..."`: flags added to the preset's `tune`) and then judged on the test scenes. Writes OUT/report.md and OUT/study.json; prints the report.
 """
 import argparse
 import csv
@@ -131,6 +133,20 @@ def match(scene, family, params, out):
 
 
 CONTROLLER = ""  # --controller: replaces the preset's controller in the closed loops.
+LOOP = []  # --loop: more tune flags (e.g. --objective/--constraint) over the preset's.
+
+
+def tune_label():
+    """The closed loop's name in folders and tables: the preset, then what --controller and
+    --loop change."""
+    extra = (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP
+    return " ".join(extra)
+
+
+def tune_folder():
+    label = tune_label()
+    return "tune" + ("-" + "".join(c if c.isalnum() or c in "=<>.-" else "_" for c in label)
+                     if label else "")
 
 
 def tune(scene, family, out):
@@ -140,7 +156,7 @@ def tune(scene, family, out):
         run([BIN, "tune"] + scene_args(scene, family) +
             ["--preset", FAMILIES[family]["preset"], "--seed", "1", "--no-plot", "--out", out] +
             (["--budget", str(budget)] if budget else []) +
-            (["--controller", CONTROLLER] if CONTROLLER else []))
+            (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP)
     with open(path) as f:
         return json.load(f)
 
@@ -207,8 +223,7 @@ def study_family(family, scenes, out, quick, do_tune):
             p["dominates"] = {b: dominates(p, v) for b, v in r["baselines"].items()}
             r["picks"][label] = p
         if do_tune:
-            t = tune(scene, family, os.path.join(out, family, "tune" + (
-                "-" + CONTROLLER.replace(":", "_") if CONTROLLER else ""), scene))
+            t = tune(scene, family, os.path.join(out, family, tune_folder(), scene))
             best = t.get("metrics", {})
             p = {k: best.get(k, math.nan) for k in GT_KEYS}
             p = {k: (v if isinstance(v, (int, float)) else math.nan) for k, v in p.items()}
@@ -229,9 +244,11 @@ def study_family(family, scenes, out, quick, do_tune):
 
 def report(family, res, lines):
     fam = FAMILIES[family]
-    test = [s for s in TEST if s in res]
+    test = [s for s in TEST if s in res] or list(res)
+    judged = "Test scenes (not used in training)" if set(test) <= set(TEST) else \
+        "Training scenes (the model was fitted on them: for choosing a loop, not judging it)"
     lines.append(f"\n### {family} ({fam['matcher']})\n")
-    lines.append(f"Test scenes (not used in training): {', '.join(test)}.\n")
+    lines.append(f"{judged}: {', '.join(test)}.\n")
     lines.append("| scene | split | Spearman(predicted-bad-2, gt-bad-2) | " +
                  " | ".join(f"{b}: predicted-err-2 / gt-err-2" for b in fam["baselines"]) + " |")
     lines.append("|---|---|---|" + "---|" * len(fam["baselines"]))
@@ -250,7 +267,7 @@ def report(family, res, lines):
     labels = list(next(iter(res.values()))["picks"])
     if "tune" in next(iter(res.values())):
         labels.append(f"tune --preset {fam['preset']}" + (f" --budget {fam['budget']}" if fam.get("budget") else "") +
-                      (f" --controller {CONTROLLER}" if CONTROLLER else ""))
+                      (f" {tune_label()}" if tune_label() else ""))
     lines.append(f"| objective (grid pick) | test: dominates {first} | test: mean gt-bad-2 | "
                  "test: mean gt-err-2 | test: mean gt-density |")
     lines.append("|---|---|---|---|---|")
@@ -279,17 +296,27 @@ def main():
     ap.add_argument("--controller", default="",
                     help="run the closed loops with this controller instead of the preset's "
                          "(e.g. bayes); the grids are shared")
+    ap.add_argument("--scenes", choices=["all", "training", "test"], default="all",
+                    help="all (default; SGBM runs on the test scenes only), the training scenes "
+                         "(to choose a loop) or the test scenes")
+    ap.add_argument("--loop", default="",
+                    help="more `tune` flags over the preset's, e.g. \"--objective predicted-bad-2 "
+                         "--constraint predicted-wrong-2<=start\"")
     args = ap.parse_args()
-    global CONTROLLER
+    global CONTROLLER, LOOP
     CONTROLLER = args.controller
+    LOOP = args.loop.split()
     scenes = ["teddy", "cones", "Rocks1"] if args.quick else list(SCENES)
+    if args.scenes != "all":
+        scenes = [s for s in scenes if (s in TEST) == (args.scenes == "test")]
     lines = ["## Study 6: the learned confidence and the expected-error objective\n",
              f"Split (experiments/confidence/scenes.py, fixed before any result): training "
              f"{', '.join(FIT + CALIBRATION)} (the stumps on all of them, the calibration cross-"
              f"fitted, leave one scene out); test {', '.join(TEST)}."]
     study = {}
     for family in args.family or sorted(FAMILIES):
-        fam_scenes = [s for s in scenes if s in FAMILIES[family].get("scenes", scenes)] or scenes
+        fam_scenes = scenes if args.scenes != "all" else (
+            [s for s in scenes if s in FAMILIES[family].get("scenes", scenes)] or scenes)
         study[family] = study_family(family, fam_scenes, args.out, args.quick, not args.no_tune)
         report(family, study[family], lines)
     os.makedirs(args.out, exist_ok=True)

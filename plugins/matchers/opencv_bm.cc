@@ -10,6 +10,7 @@
 #include <memory>
 #include <opencv2/calib3d.hpp>
 
+#include "matchers/fast_bm.h"
 #include "matchers/opencv_common.h"
 #include "matchers/opencv_export.h"
 #include "stereoloop/error.h"
@@ -76,14 +77,40 @@ class OpenCvBm final : public Matcher {
       throw ComputeError(ComputeErrorMessage(kOpenCvBmName, pair, spec, v,
                                              "OpenCV did not write into the output buffer given"));
     }
-    return Disparity::FromFixedPoint(disp16, min_disparity);
+    Disparity out = Disparity::FromFixedPoint(disp16, min_disparity);
+    if (twin_) AttachTwinCosts(pair, v, &out);
+    return out;
   }
 
   // The OpenCV object holds only scratch buffers besides the parameters, which Compute() sets
-  // anew each call, so a fresh instance is an exact copy.
-  std::unique_ptr<Matcher> Clone() const override { return std::make_unique<OpenCvBm>(); }
+  // anew each call, so a fresh instance is an exact copy; the cost twin, when on, is cloned
+  // (sharing its stage cache).
+  std::unique_ptr<Matcher> Clone() const override {
+    auto clone = std::make_unique<OpenCvBm>();
+    if (twin_) clone->twin_.reset(static_cast<FastBm*>(twin_->Clone().release()));
+    return clone;
+  }
 
   std::string ConfidenceFamily() const override { return "bm"; }
+
+  // cv::StereoBM keeps no costs, but fast-bm computes its maps bit for bit (the parity test)
+  // from costs it keeps. With the cost view on, each Compute also runs fast-bm with the same
+  // parameters (its cost right view on) and, where the two maps agree exactly, hands over its
+  // cost maps: the confidence then reads the cost model, which ranks BM's pixels better than
+  // the disparity-only one (docs/results.md, Study 6), and needs no mirrored second run. About
+  // 0.7 of a BM compute more per call, against the 1 to 2 of the mirrored run it saves. Should
+  // the maps ever differ, the costs are left out and the confidence falls back to the
+  // disparity-only model.
+  bool SetCostRightView(bool on) override {
+    if (!on) {
+      twin_.reset();
+    } else if (!twin_) {
+      twin_ = std::make_unique<FastBm>();
+      twin_->SetCostRightView(true);
+    }
+    return true;
+  }
+  bool ProvidesUniquenessMargin() const override { return twin_ != nullptr; }
 
   // A fresh cv::StereoBM with every parameter set, as cv::Algorithm::save writes it.
   bool WriteOpenCvYaml(const ParameterSet& params,
@@ -109,7 +136,29 @@ class OpenCvBm final : public Matcher {
   }
 
  private:
+  // The cost maps of fast-bm's run with `v` on `pair`, when its map is OpenCV's `out` exactly.
+  void AttachTwinCosts(const StereoPair& pair, const ParameterSet& v, Disparity* out) {
+    Disparity twin = twin_->Compute(pair, v);
+    if (!SameMap(twin, *out) || !twin.HasCostMaps()) return;
+    out->uniqueness_margin = twin.uniqueness_margin;
+    out->best_cost = twin.best_cost;
+    out->cost_curvature = twin.cost_curvature;
+    out->cost_right_disparity = twin.cost_right_disparity;
+  }
+
+  // The same pixels valid, with the same values.
+  static bool SameMap(const Disparity& a, const Disparity& b) {
+    if (a.size() != b.size() || a.valid.size() != b.valid.size()) return false;
+    cv::Mat differs;
+    cv::compare(a.valid, b.valid, differs, cv::CMP_NE);
+    if (cv::countNonZero(differs) > 0) return false;
+    cv::compare(a.value, b.value, differs, cv::CMP_NE);
+    differs &= a.valid;
+    return cv::countNonZero(differs) == 0;
+  }
+
   cv::Ptr<cv::StereoBM> bm_;
+  std::unique_ptr<FastBm> twin_;  // The cost twin: set while the cost view is on.
 };
 
 }  // namespace

@@ -466,6 +466,43 @@ TEST(OpenCvBm, NoSpuriousDisparitiesLeftOfTheValidRegion) {
   }
 }
 
+// ---- opencv-bm's cost twin -------------------------------------------------------------------
+
+// With the cost view on, opencv-bm's maps stay OpenCV's and carry the costs of fast-bm's run
+// with the same parameters (bit for bit the same map), in the instance and in its clones; with
+// it off, no costs.
+TEST(OpenCvBm, TheCostViewAddsFastBmsCostsToOpenCvsMap) {
+  const StereoPair pair = MakeSyntheticPair();
+  const ParameterSet params = {{"numDisparities", 32}, {"blockSize", 9}, {"uniquenessRatio", 5},
+                               {"speckleWindowSize", 50}, {"speckleRange", 2}};
+  auto bm = Create("opencv-bm");
+  const Disparity plain = bm->Compute(pair, params);
+  EXPECT_FALSE(plain.HasCostMaps());
+  EXPECT_FALSE(bm->ProvidesUniquenessMargin());
+
+  ASSERT_TRUE(bm->SetCostRightView(true));
+  EXPECT_TRUE(bm->ProvidesUniquenessMargin());
+  auto fast = Create("fast-bm");
+  ASSERT_TRUE(fast->SetCostRightView(true));
+  const Disparity twin = fast->Compute(pair, params);
+  const std::unique_ptr<Matcher> clone = bm->Clone();
+  for (Matcher* m : {bm.get(), clone.get()}) {
+    const Disparity ours = m->Compute(pair, params);
+    EXPECT_TRUE(Same(ours, plain));
+    ASSERT_TRUE(ours.HasCostMaps());
+    EXPECT_EQ(cv::countNonZero((ours.best_cost != twin.best_cost) & ours.valid), 0);
+    EXPECT_EQ(cv::countNonZero((ours.cost_curvature != twin.cost_curvature) & ours.valid), 0);
+    EXPECT_EQ(cv::countNonZero((ours.uniqueness_margin != twin.uniqueness_margin) & ours.valid), 0);
+    // Bit for bit (NaN where no searched pixel reaches a right pixel): compared as integers.
+    const auto bits = [](const cv::Mat& m) { return cv::Mat(m.size(), CV_32SC1, m.data, m.step); };
+    EXPECT_EQ(cv::countNonZero(bits(ours.cost_right_disparity) != bits(twin.cost_right_disparity)),
+              0);
+  }
+
+  ASSERT_TRUE(bm->SetCostRightView(false));
+  EXPECT_FALSE(bm->Compute(pair, params).HasCostMaps());
+}
+
 // ---- failures ------------------------------------------------------------------------------
 
 TEST(OpenCvMatchers, ComputeErrorCarriesTheParameterValues) {

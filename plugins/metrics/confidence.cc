@@ -72,6 +72,20 @@ class PredictedErr2 : public ConfidenceMetric {
   }
 };
 
+// 100 * sum over V of (1 - P) / |ROI| [%]: the expected share of the ROI returned but off by more
+// than 2 px. Bounding it by the start's keeps the expected count of wrong pixels: a returned
+// pixel more is then paid for by a wrong one fewer, where a bound on predicted-err-2 lets the
+// wrong pixels grow with the density.
+class PredictedWrong2 : public ConfidenceMetric {
+ public:
+  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
+  MetricValue Evaluate(const Observation& observation) const override {
+    const ConfidenceSums s = Sum(observation);
+    if (s.roi == 0) return MetricValue::Undefined("empty evaluation ROI");
+    return MetricValue::Of(100.0 * (s.valid - s.good) / s.roi);
+  }
+};
+
 }  // namespace
 }  // namespace stereoloop::metrics
 
@@ -84,3 +98,6 @@ STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::PredictedBad2, "predicted-bad-2"
 STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::PredictedErr2, "predicted-err-2",
                            "Predicted share of valid pixels off by > 2 px: 100 * sum (1 - P) / "
                            "|V|, the GT-free estimate of gt-err-2 [%, minimise]")
+STEREOLOOP_REGISTER_METRIC(stereoloop::metrics::PredictedWrong2, "predicted-wrong-2",
+                           "Predicted share of the ROI returned but off by > 2 px: 100 * sum "
+                           "(1 - P) / |ROI| [%, minimise; GT-free]")

@@ -72,9 +72,10 @@ TEST_P(ConfidenceOnMatchers, MapAndMetricsFollowTheirDefinitions) {
   cv::bitwise_not(o.ValidMask(), outside);
   const cv::Mat nonzero = c.probability != 0.0f;
   EXPECT_EQ(cv::countNonZero(nonzero & outside), 0) << "confidence off the valid pixels";
-  // fast-bm's costs select the cost model; the others the disparity-only one.
-  EXPECT_EQ(c.inputs, std::string(GetParam()) == "fast-bm" ? FeatureInputs::kDisparityAndCosts
-                                                           : FeatureInputs::kDisparity);
+  // BM's costs (fast-bm's own, opencv-bm's from its twin fast-bm) select the cost model;
+  // opencv-sgbm, which keeps none, the disparity-only one.
+  EXPECT_EQ(c.inputs, std::string(GetParam()) == "opencv-sgbm" ? FeatureInputs::kDisparity
+                                                               : FeatureInputs::kDisparityAndCosts);
 
   const double density = Evaluate("density", o).value;
   const double mean = Evaluate("confidence", o).value;
@@ -83,6 +84,8 @@ TEST_P(ConfidenceOnMatchers, MapAndMetricsFollowTheirDefinitions) {
   EXPECT_NEAR(err, 100.0 * (1.0 - mean), 1e-6);
   EXPECT_NEAR(bad, 100.0 - density * mean, 1e-6);  // Missing pixels count as bad.
   EXPECT_GE(bad, 100.0 - density);
+  // The wrong share of the ROI is the returned share times their error rate.
+  EXPECT_NEAR(Evaluate("predicted-wrong-2", o).value, density * err / 100.0, 1e-6);
 }
 
 TEST_P(ConfidenceOnMatchers, SeparatesRightPixelsFromWrongOnes) {

@@ -39,7 +39,10 @@ def test_match_returns_float32_with_nan_where_invalid(scene):
 
 
 def test_confidence_is_a_probability_map_that_knows_right_from_wrong(scene):
-    for matcher, model in (("opencv-bm", "confidence-bm.yml"), ("fast-bm", "confidence-bm-costs.yml")):
+    # BM's costs (opencv-bm's from its twin fast-bm) pick the cost model; SGBM keeps none.
+    for matcher, model in (("opencv-bm", "confidence-bm-costs.yml"),
+                           ("fast-bm", "confidence-bm-costs.yml"),
+                           ("opencv-sgbm", "confidence-sgbm.yml")):
         r = stereoloop.confidence(scene.left, scene.right, matcher, numDisparities=48,
                                   blockSize=7, uniquenessRatio=0)
         d, p = r["disparity"], r["confidence"]
