@@ -1,5 +1,7 @@
 // fast-bm against opencv-bm (cv::StereoBM, OpenCV 4.6) on the same images in one run:
 //   OpenCvBm       one full compute through the opencv-bm plugin;
+//   OpenCvBmWithCostConfidence  opencv-bm's map with its cost twin's run and the confidence of
+//                  the cost model: one evaluation of the expected-error loop;
 //   FastBmFull     one full compute of fast-bm with emptied caches (all three stages);
 //   FastBmFullBaselineSimd  the same on the 128-bit search loops (CPUs with AVX2 only);
 //   FastBmStage3   one compute after a uniquenessRatio change (stage 3 only);
@@ -231,6 +233,25 @@ void Register(const BenchScene& s, int threads) {
                                    for (auto _ : st) {
                                      const Observation o(pair, left, std::nullopt,
                                                          MatchSource{&m, base});
+                                     benchmark::DoNotOptimize(o.Confidence());
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+  // A whole evaluation of opencv-bm with its confidence, as the expected-error loop runs it:
+  // OpenCV's map, the cost twin's run (fast-bm with its cost right view, from an empty stage
+  // cache: turning the view off and on makes a fresh twin) and the cost model's confidence.
+  benchmark::RegisterBenchmark(("OpenCvBmWithCostConfidence" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 const auto bm = MatcherRegistry::Instance().Create("opencv-bm");
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     bm->SetCostRightView(false);
+                                     bm->SetCostRightView(true);
+                                     const Observation o(pair, bm->Compute(pair, base),
+                                                         std::nullopt, MatchSource{bm.get(), base});
                                      benchmark::DoNotOptimize(o.Confidence());
                                    }
                                  });

@@ -134,12 +134,14 @@ def match(scene, family, params, out):
 
 CONTROLLER = ""  # --controller: replaces the preset's controller in the closed loops.
 LOOP = []  # --loop: more tune flags (e.g. --objective/--constraint) over the preset's.
+BUDGET = 0  # --budget: every closed loop's budget instead of the family's.
 
 
 def tune_label():
     """The closed loop's name in folders and tables: the preset, then what --controller and
     --loop change."""
-    extra = (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP
+    extra = ((["--budget", str(BUDGET)] if BUDGET else []) +
+             (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP)
     return " ".join(extra)
 
 
@@ -152,7 +154,7 @@ def tune_folder():
 def tune(scene, family, out):
     path = os.path.join(out, "result.json")
     if not os.path.exists(path):
-        budget = FAMILIES[family].get("budget")
+        budget = BUDGET or FAMILIES[family].get("budget")
         run([BIN, "tune"] + scene_args(scene, family) +
             ["--preset", FAMILIES[family]["preset"], "--seed", "1", "--no-plot", "--out", out] +
             (["--budget", str(budget)] if budget else []) +
@@ -260,16 +262,18 @@ def report(family, res, lines):
     rho = [res[s]["spearman"] for s in test]
     gaps = {b: [abs(res[s]["baselines"][b]["predicted-err-2"] - res[s]["baselines"][b]["gt-err-2"])
                 for s in test] for b in fam["baselines"]}
-    lines.append(f"\nTest scenes: median Spearman {fmt(float(np.nanmedian(rho)))}; mean "
+    lines.append(f"\n{'Test' if set(test) <= set(TEST) else 'Training'} scenes: median Spearman {fmt(float(np.nanmedian(rho)))}; mean "
                  "|predicted-err-2 - gt-err-2| at the baseline " +
                  ", ".join(f"{b} {fmt(float(np.nanmean(g)))} points" for b, g in gaps.items()) + ".\n")
     first = next(iter(fam["baselines"]))
     labels = list(next(iter(res.values()))["picks"])
     if "tune" in next(iter(res.values())):
-        labels.append(f"tune --preset {fam['preset']}" + (f" --budget {fam['budget']}" if fam.get("budget") else "") +
+        labels.append(f"tune --preset {fam['preset']}" +
+                      (f" --budget {fam['budget']}" if fam.get("budget") and not BUDGET else "") +
                       (f" {tune_label()}" if tune_label() else ""))
-    lines.append(f"| objective (grid pick) | test: dominates {first} | test: mean gt-bad-2 | "
-                 "test: mean gt-err-2 | test: mean gt-density |")
+    w = "test" if set(test) <= set(TEST) else "training"
+    lines.append(f"| objective (grid pick) | {w}: dominates {first} | {w}: mean gt-bad-2 | "
+                 f"{w}: mean gt-err-2 | {w}: mean gt-density |")
     lines.append("|---|---|---|---|---|")
     for label in labels:
         picks = [res[s]["tune"] if label.startswith("tune") else res[s]["picks"][label]
@@ -299,13 +303,17 @@ def main():
     ap.add_argument("--scenes", choices=["all", "training", "test"], default="all",
                     help="all (default; SGBM runs on the test scenes only), the training scenes "
                          "(to choose a loop) or the test scenes")
+    ap.add_argument("--budget", type=int, default=0,
+                    help="the closed loops' evaluation budget (default: the family's; tune's own "
+                         "default, 200, for BM)")
     ap.add_argument("--loop", default="",
                     help="more `tune` flags over the preset's, e.g. \"--objective predicted-bad-2 "
                          "--constraint predicted-wrong-2<=start\"")
     args = ap.parse_args()
-    global CONTROLLER, LOOP
+    global BUDGET, CONTROLLER, LOOP
     CONTROLLER = args.controller
     LOOP = args.loop.split()
+    BUDGET = args.budget
     scenes = ["teddy", "cones", "Rocks1"] if args.quick else list(SCENES)
     if args.scenes != "all":
         scenes = [s for s in scenes if (s in TEST) == (args.scenes == "test")]

@@ -97,10 +97,11 @@ class OpenCvBm final : public Matcher {
   // from costs it keeps. With the cost view on, each Compute also runs fast-bm with the same
   // parameters (its cost right view on) and, where the two maps agree exactly, hands over its
   // cost maps: the confidence then reads the cost model, which ranks BM's pixels better than
-  // the disparity-only one (docs/results.md, Study 6), and needs no mirrored second run. About
-  // 0.7 of a BM compute more per call, against the 1 to 2 of the mirrored run it saves. Should
-  // the maps ever differ, the costs are left out and the confidence falls back to the
-  // disparity-only model.
+  // the disparity-only one (docs/results.md, Study 6), and needs no mirrored second run: an
+  // evaluation with the confidence costs about what it did with that run, 2.3 to 2.9 BM
+  // computes (docs/performance.md), less in a tune, where the twin's stage cache serves
+  // decision-only moves. Should the maps ever differ, the costs are left out and the
+  // confidence falls back to the disparity-only model.
   bool SetCostRightView(bool on) override {
     if (!on) {
       twin_.reset();
