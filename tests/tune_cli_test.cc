@@ -283,8 +283,7 @@ TEST(TuneCliTest, ExplicitObjectiveAndPreset) {
 
 // With no --preset, --objective, --controller or --actuator, tune uses the matcher's
 // recommended preset (Study 6's): for both block matchers, with its fixed speckleRange under the
-// user's --set; any loop flag, or a matcher without a recommendation (SGBM), gives the built-in
-// defaults.
+// user's --set, and for SGBM; any loop flag gives the built-in defaults.
 TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   for (const char* matcher : {"opencv-bm", "fast-bm"}) {
     const fs::path out = MakeTempDir("tune-recommended");
@@ -327,21 +326,19 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
   EXPECT_EQ(j["actuators"].size(), 1u);
   EXPECT_EQ(j["best"]["speckleRange"], 0);  // OpenCV's default: no preset applied.
 
-  // No preset won for SGBM (Study 6): the built-in defaults.
+  // SGBM's recommended preset (Study 6) starts from OpenCV's sample parameters, with both of
+  // its bounds resolved from the start's measurement.
   out = MakeTempDir("tune-recommended-sgbm");
   r = Tune(std::string(kSgbm) + " --budget 4 --no-plot", out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  j = ReadJson(out / "result.json");
-  EXPECT_EQ(j["controller"], "es");
-  EXPECT_EQ(j["objective"], "p8-entropy");
-
-  // SGBM's preset, by name, starts from OpenCV's sample parameters.
-  out = MakeTempDir("tune-preset-sgbm");
-  r = Tune("--matcher opencv-sgbm --set numDisparities=32 --preset sgbm-expected-error "
-           "--budget 4 --no-plot", out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("preset:     sgbm-expected-error (recommended for"));
   j = ReadJson(out / "result.json");
   EXPECT_EQ(j["controller"], "bayes");
+  EXPECT_EQ(j["objective"], "predicted-bad-2");
+  EXPECT_EQ(j["objective_source"], "preset sgbm-expected-error");
+  ASSERT_EQ(j["constraints"].size(), 2u);
+  EXPECT_THAT(j["constraints"][0].get<std::string>(), HasSubstr("predicted-err-2<="));
+  EXPECT_THAT(j["constraints"][1].get<std::string>(), HasSubstr("lr-consistency>="));
   EXPECT_EQ(j["start_actuators"]["P2"], 800);
 }
 

@@ -62,8 +62,7 @@ FAMILIES = {
         "grid": ["blockSize=3:9:2", "P1=200:800:600", "P2=800:3200:2400",
                  "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
         "scenes": TEST,  # SGBM runs 10-50x longer than BM: the test scenes only.
-        "preset": "sgbm-expected-error",
-        "budget": 60,
+        "preset": "sgbm-expected-error",  # At tune's default budget (200), as BM's.
         "quick_grid": ["blockSize=3:7:4", "P1=50:800:750", "P2=800:3200:2400",
                        "uniquenessRatio=0:10:10", "speckleWindowSize=0:100:100"],
         "fixed": {"speckleRange": 2, "disp12MaxDiff": 1, "preFilterCap": 63},

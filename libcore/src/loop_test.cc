@@ -54,7 +54,8 @@ TEST(PresetTest, RecommendedOnlyWhereAStudyBacksOne) {
   Preset p;
   ASSERT_TRUE(RecommendedPreset("fast-bm", &p));
   EXPECT_EQ(p.name, "bm-expected-error");
-  EXPECT_FALSE(RecommendedPreset("opencv-sgbm", &p));  // Study 6: no better than the defaults.
+  ASSERT_TRUE(RecommendedPreset("opencv-sgbm", &p));  // Study 6: 8 of 9 test scenes dominated.
+  EXPECT_EQ(p.name, "sgbm-expected-error");
   EXPECT_FALSE(RecommendedPreset("some-plugin-matcher", &p));
 }
 

@@ -46,18 +46,21 @@ std::vector<Preset> BuiltInPresets() {
        "(samples/cpp/stereo_match.cpp) on blockSize 3..15, P1 50..1000, P2 400..4000, "
        "uniquenessRatio 0..30, speckleWindowSize 0..200, speckleRange 1..4, disp12MaxDiff 0..5 "
        "and preFilterCap 5..63, minimising predicted-bad-2 subject to predicted-err-2 no higher "
-       "than at the start (not tune's default for SGBM: on Study 6's test scenes it dominates "
-       "OpenCV's sample on 7 of 9 and raises the outliers on KITTI)",
+       "and lr-consistency no lower than at the start; tune's default for opencv-sgbm (on "
+       "Study 6's test scenes it dominates OpenCV's sample on 8 of 9)",
        {"blockSize=3:15", "P1=50:1000", "P2=400:4000", "uniquenessRatio=0:30",
         "speckleWindowSize=0:200", "speckleRange=1:4", "disp12MaxDiff=0:5",
         "preFilterCap=5:63"},
        "predicted-bad-2",
-       {"predicted-err-2<=start"},
+       // The left-right bound: on the training scenes the loop otherwise switched SGBM's own
+       // tests off (uniquenessRatio 0, disp12MaxDiff 5), adding wrong pixels the disparity-only
+       // model cannot tell (Study 6: 6 of 8 dominated with it, 5 of 8 without).
+       {"predicted-err-2<=start", "lr-consistency>=start"},
        "bayes",
        {},
        {"blockSize=5", "P1=200", "P2=800", "uniquenessRatio=10", "speckleWindowSize=100",
         "speckleRange=2", "disp12MaxDiff=1", "preFilterCap=63", "mode=0"},
-       {},
+       {"opencv-sgbm"},
        {}},
       {"bm-online",
        "track's and AdaptiveMatcher's loop for fast-bm (Study 7, docs/results.md): "
