@@ -1,5 +1,6 @@
 // fast-bm against opencv-bm (cv::StereoBM, OpenCV 4.6) on the same images in one run:
 //   OpenCvBm       one full compute through the opencv-bm plugin;
+//   ConfidenceFromMapsCosts  features and cost model of fast-bm's map (costs made once);
 //   OpenCvBmWithCostConfidence  opencv-bm's map with its cost twin's run and the confidence of
 //                  the cost model: one evaluation of the expected-error loop;
 //   FastBmFull     one full compute of fast-bm with emptied caches (all three stages);
@@ -189,6 +190,26 @@ void Register(const BenchScene& s, int threads) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
+  // The same for the cost model on fast-bm's map (its costs and right view made once, outside
+  // the loop): what the confidence of BM's default loop costs, features and model.
+  benchmark::RegisterBenchmark(("ConfidenceFromMapsCosts" + suffix).c_str(),
+                               [&s, threads, base](benchmark::State& st) {
+                                 const StereoPair& pair = Pair(s);
+                                 matchers::FastBm m;
+                                 m.SetCostRightView(true);
+                                 const Observation o(pair, m.Compute(pair, base), std::nullopt,
+                                                     MatchSource{&m, base});
+                                 const auto model = FindConfidenceModel(
+                                     "bm", FeatureInputs::kDisparityAndCosts);
+                                 WithThreads(threads, [&] {
+                                   for (auto _ : st) {
+                                     const ConfidenceFeatures f(o, FeatureInputs::kDisparityAndCosts);
+                                     benchmark::DoNotOptimize(model->Predict(f));
+                                   }
+                                 });
+                               })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   // The same with one right-view matcher reused across evaluations, as MatcherPlant does.
   benchmark::RegisterBenchmark(("ConfidenceWithReusedRightRun" + suffix).c_str(),
                                [&s, threads, base](benchmark::State& st) {

@@ -146,16 +146,40 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
       for (; x < w; ++x) o[x] = j * kFeatureBins + FeatureBin(f, v[x]);
     }
     float* p = out.ptr<float>(row.y);
-    for (int x = 0; x < w; ++x) {
+    const std::size_t stride = static_cast<std::size_t>(w);
+    const auto one = [&](int x) {
       if (!row.valid[x]) {
         p[x] = 0.0f;
-        continue;
+        return;
       }
       float score = bias_;
       const int* o = offsets.data() + x;
-      for (int j = 0; j < n; ++j) score += tables[o[static_cast<std::size_t>(j) * static_cast<std::size_t>(w)]];
+      for (int j = 0; j < n; ++j) score += tables[o[static_cast<std::size_t>(j) * stride]];
       p[x] = Calibrate(score);
+    };
+    int x = 0;
+    // Four valid pixels at a time: four independent sums, each in the features' order (the same
+    // bits as Score), so the additions of different pixels overlap instead of waiting on one
+    // another.
+    for (; x + 4 <= w; x += 4) {
+      if (!(row.valid[x] & row.valid[x + 1] & row.valid[x + 2] & row.valid[x + 3])) {
+        for (int i = 0; i < 4; ++i) one(x + i);
+        continue;
+      }
+      float s0 = bias_, s1 = bias_, s2 = bias_, s3 = bias_;
+      const int* o = offsets.data() + x;
+      for (int j = 0; j < n; ++j, o += stride) {
+        s0 += tables[o[0]];
+        s1 += tables[o[1]];
+        s2 += tables[o[2]];
+        s3 += tables[o[3]];
+      }
+      p[x] = Calibrate(s0);
+      p[x + 1] = Calibrate(s1);
+      p[x + 2] = Calibrate(s2);
+      p[x + 3] = Calibrate(s3);
     }
+    for (; x < w; ++x) one(x);
   });
   return out;
 }
