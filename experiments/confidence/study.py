@@ -133,15 +133,18 @@ def match(scene, family, params, out):
 
 CONTROLLER = ""  # --controller: replaces the preset's controller in the closed loops.
 LOOP = []  # --loop: more tune flags (e.g. --objective/--constraint) over the preset's.
-BUDGET = 0  # --budget: every closed loop's budget instead of the family's.
+BUDGET = 0  # --budget: the closed loops' budget instead of tune's default (200).
+
+
+def tune_flags():
+    """What --budget, --controller and --loop add to the preset's `tune`."""
+    return ((["--budget", str(BUDGET)] if BUDGET else []) +
+            (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP)
 
 
 def tune_label():
-    """The closed loop's name in folders and tables: the preset, then what --controller and
-    --loop change."""
-    extra = ((["--budget", str(BUDGET)] if BUDGET else []) +
-             (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP)
-    return " ".join(extra)
+    """The closed loop's name in folders and tables, after the preset's."""
+    return " ".join(tune_flags())
 
 
 def tune_folder():
@@ -153,11 +156,9 @@ def tune_folder():
 def tune(scene, family, out):
     path = os.path.join(out, "result.json")
     if not os.path.exists(path):
-        budget = BUDGET or FAMILIES[family].get("budget")
         run([BIN, "tune"] + scene_args(scene, family) +
             ["--preset", FAMILIES[family]["preset"], "--seed", "1", "--no-plot", "--out", out] +
-            (["--budget", str(budget)] if budget else []) +
-            (["--controller", CONTROLLER] if CONTROLLER else []) + LOOP)
+            tune_flags())
     with open(path) as f:
         return json.load(f)
 
@@ -245,10 +246,12 @@ def study_family(family, scenes, out, quick, do_tune):
 
 def report(family, res, lines):
     fam = FAMILIES[family]
+    # The scenes judged: the test scenes, or (--scenes training) the training scenes.
     test = [s for s in TEST if s in res] or list(res)
-    judged = "Test scenes (not used in training)" if set(test) <= set(TEST) else \
-        "Training scenes (the model was fitted on them: for choosing a loop, not judging it)"
+    split = "test" if set(test) <= set(TEST) else "training"
     lines.append(f"\n### {family} ({fam['matcher']})\n")
+    judged = ("Test scenes (not used in training)" if split == "test" else
+              "Training scenes (the model was fitted on them: for choosing a loop, not judging it)")
     lines.append(f"{judged}: {', '.join(test)}.\n")
     lines.append("| scene | split | Spearman(predicted-bad-2, gt-bad-2) | " +
                  " | ".join(f"{b}: predicted-err-2 / gt-err-2" for b in fam["baselines"]) + " |")
@@ -261,18 +264,15 @@ def report(family, res, lines):
     rho = [res[s]["spearman"] for s in test]
     gaps = {b: [abs(res[s]["baselines"][b]["predicted-err-2"] - res[s]["baselines"][b]["gt-err-2"])
                 for s in test] for b in fam["baselines"]}
-    lines.append(f"\n{'Test' if set(test) <= set(TEST) else 'Training'} scenes: median Spearman {fmt(float(np.nanmedian(rho)))}; mean "
+    lines.append(f"\n{split.capitalize()} scenes: median Spearman {fmt(float(np.nanmedian(rho)))}; mean "
                  "|predicted-err-2 - gt-err-2| at the baseline " +
                  ", ".join(f"{b} {fmt(float(np.nanmean(g)))} points" for b, g in gaps.items()) + ".\n")
     first = next(iter(fam["baselines"]))
     labels = list(next(iter(res.values()))["picks"])
     if "tune" in next(iter(res.values())):
-        labels.append(f"tune --preset {fam['preset']}" +
-                      (f" --budget {fam['budget']}" if fam.get("budget") and not BUDGET else "") +
-                      (f" {tune_label()}" if tune_label() else ""))
-    w = "test" if set(test) <= set(TEST) else "training"
-    lines.append(f"| objective (grid pick) | {w}: dominates {first} | {w}: mean gt-bad-2 | "
-                 f"{w}: mean gt-err-2 | {w}: mean gt-density |")
+        labels.append(f"tune --preset {fam['preset']}" + (f" {tune_label()}" if tune_label() else ""))
+    lines.append(f"| objective (grid pick) | {split}: dominates {first} | {split}: mean gt-bad-2 | "
+                 f"{split}: mean gt-err-2 | {split}: mean gt-density |")
     lines.append("|---|---|---|---|---|")
     for label in labels:
         picks = [res[s]["tune"] if label.startswith("tune") else res[s]["picks"][label]
@@ -303,8 +303,7 @@ def main():
                     help="all (default; SGBM runs on the test scenes only), the training scenes "
                          "(to choose a loop) or the test scenes")
     ap.add_argument("--budget", type=int, default=0,
-                    help="the closed loops' evaluation budget (default: the family's; tune's own "
-                         "default, 200, for BM)")
+                    help="the closed loops' evaluation budget (default: tune's, 200)")
     ap.add_argument("--loop", default="",
                     help="more `tune` flags over the preset's, e.g. \"--objective predicted-bad-2 "
                          "--constraint predicted-wrong-2<=start\"")

@@ -3,6 +3,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "metrics/predicted_share.h"
 #include "stereoloop/confidence_model.h"
 #include "stereoloop/metric.h"
 #include "stereoloop/observation.h"
@@ -48,43 +49,29 @@ class MeanConfidence : public ConfidenceMetric {
   }
 };
 
-// 100 * (|ROI| - sum over V of P) / |ROI| [%]: the expected share of the ROI that is missing or
-// off by more than 2 px, the GT-free estimate of gt-bad-2.
-class PredictedBad2 : public ConfidenceMetric {
+// The predicted shares (predicted_share.h), from the confidence P of the map's own pixels:
+//   predicted-bad-2   100 * (|ROI| - sum over V of P) / |ROI| [%]: the expected share of the ROI
+//                     missing or off by more than 2 px, the GT-free estimate of gt-bad-2;
+//   predicted-err-2   100 * sum over V of (1 - P) / |V| [%]: the expected share of returned
+//                     pixels off by more than 2 px, the estimate of gt-err-2;
+//   predicted-wrong-2 100 * sum over V of (1 - P) / |ROI| [%]: the expected share of the ROI
+//                     returned but off by more than 2 px. Bounding it by the start's keeps the
+//                     expected count of wrong pixels: a returned pixel more is then paid for by
+//                     a wrong one fewer, where a bound on predicted-err-2 lets the wrong pixels
+//                     grow with the density.
+template <PredictedShare kKind>
+class Predicted : public ConfidenceMetric {
  public:
   MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
   MetricValue Evaluate(const Observation& observation) const override {
     const ConfidenceSums s = Sum(observation);
-    if (s.roi == 0) return MetricValue::Undefined("empty evaluation ROI");
-    return MetricValue::Of(100.0 * (s.roi - s.good) / s.roi);
+    return PredictedShareValue(kKind, s.good, s.valid, s.roi);
   }
 };
 
-// 100 * sum over V of (1 - P) / |V| [%]: the expected share of returned pixels off by more than
-// 2 px, the GT-free estimate of gt-err-2.
-class PredictedErr2 : public ConfidenceMetric {
- public:
-  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
-  MetricValue Evaluate(const Observation& observation) const override {
-    const ConfidenceSums s = Sum(observation);
-    if (s.valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
-    return MetricValue::Of(100.0 * (s.valid - s.good) / s.valid);
-  }
-};
-
-// 100 * sum over V of (1 - P) / |ROI| [%]: the expected share of the ROI returned but off by more
-// than 2 px. Bounding it by the start's keeps the expected count of wrong pixels: a returned
-// pixel more is then paid for by a wrong one fewer, where a bound on predicted-err-2 lets the
-// wrong pixels grow with the density.
-class PredictedWrong2 : public ConfidenceMetric {
- public:
-  MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
-  MetricValue Evaluate(const Observation& observation) const override {
-    const ConfidenceSums s = Sum(observation);
-    if (s.roi == 0) return MetricValue::Undefined("empty evaluation ROI");
-    return MetricValue::Of(100.0 * (s.valid - s.good) / s.roi);
-  }
-};
+using PredictedBad2 = Predicted<PredictedShare::kBad>;
+using PredictedErr2 = Predicted<PredictedShare::kErr>;
+using PredictedWrong2 = Predicted<PredictedShare::kWrong>;
 
 }  // namespace
 }  // namespace stereoloop::metrics

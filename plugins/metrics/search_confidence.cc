@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "metrics/predicted_share.h"
 #include "stereoloop/confidence_model.h"
 #include "stereoloop/metric.h"
 #include "stereoloop/observation.h"
@@ -21,9 +22,7 @@ double RoiArea(const Observation& observation) {
   return static_cast<double>(observation.EvaluationRegion().area());
 }
 
-enum class Kind { kBad, kErr, kWrong };
-
-template <Kind kKind>
+template <PredictedShare kKind>
 class SearchPredicted : public Metric {
  public:
   MetricInfo Info() const override { return {"%", Direction::kMinimize, false, true}; }
@@ -61,21 +60,14 @@ class SearchPredicted : public Metric {
   }
 
  private:
-  // `good`: sum of P over the valid ROI pixels; `valid`: their count; `roi`: the ROI's area.
-  // bad: the ROI missing or wrong; err: the returned pixels wrong; wrong: the ROI wrong.
   static MetricValue Finish(double good, double valid, double roi) {
-    if (kKind == Kind::kBad || kKind == Kind::kWrong) {
-      if (roi == 0) return MetricValue::Undefined("empty evaluation ROI");
-      return MetricValue::Of(100.0 * (kKind == Kind::kBad ? roi - good : valid - good) / roi);
-    }
-    if (valid == 0) return MetricValue::Undefined("no valid pixel in the evaluation ROI");
-    return MetricValue::Of(100.0 * (valid - good) / valid);
+    return PredictedShareValue(kKind, good, valid, roi);
   }
 };
 
-using SearchPredictedBad2 = SearchPredicted<Kind::kBad>;
-using SearchPredictedErr2 = SearchPredicted<Kind::kErr>;
-using SearchPredictedWrong2 = SearchPredicted<Kind::kWrong>;
+using SearchPredictedBad2 = SearchPredicted<PredictedShare::kBad>;
+using SearchPredictedErr2 = SearchPredicted<PredictedShare::kErr>;
+using SearchPredictedWrong2 = SearchPredicted<PredictedShare::kWrong>;
 
 }  // namespace
 }  // namespace stereoloop::metrics
