@@ -290,6 +290,25 @@ void ZeroOutsideSearch(const BmGeometry& g, cv::Mat* m) {
   }
 }
 
+// texture = a box sum over blockSize x blockSize of |left - cap| with replicated edges, exact in
+// 32-bit integers, then saturated to 16 bits (what BM's textureThreshold compares). Stripes of
+// rows run in parallel: each filters its rows with blockSize / 2 rows of context either side,
+// which cv::boxFilter reads from around a ROI, so the stripes equal one call on the whole image.
+void Texture(const cv::Mat& left, int cap, int block, cv::Mat* texture) {
+  texture->create(left.size(), CV_16UC1);
+  const int h = left.rows, r = block / 2;
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 64), [&](const tbb::blocked_range<int>& range) {
+    const int y0 = range.begin(), y1 = range.end();
+    const int c0 = std::max(0, y0 - r), c1 = std::min(h, y1 + r);
+    cv::Mat centred, sums;
+    cv::absdiff(left.rowRange(c0, c1), cv::Scalar::all(cap), centred);
+    cv::boxFilter(centred.rowRange(y0 - c0, y1 - c0), sums, CV_32S, cv::Size(block, block),
+                  cv::Point(-1, -1), false, cv::BORDER_REPLICATE);
+    cv::Mat rows = texture->rowRange(y0, y1);
+    sums.convertTo(rows, CV_16U);  // Saturating.
+  });
+}
+
 }  // namespace
 
 std::size_t SearchResult::Bytes() const {
@@ -320,25 +339,23 @@ SearchResult Search(const cv::Mat& left, const cv::Mat& right, const BmParams& p
   ZeroOutsideSearch(g, &out.value);
   ZeroOutsideSearch(g, &out.margin);
 
-  // Texture: a box sum of |left - cap| with replicated edges, exact in 32-bit integers, then
-  // saturated to 16 bits.
-  cv::Mat centred, texture32;
-  cv::absdiff(left, cv::Scalar::all(p.prefilter_cap), centred);
-  cv::boxFilter(centred, texture32, CV_32S, cv::Size(p.block_size, p.block_size), cv::Point(-1, -1),
-                false, cv::BORDER_REPLICATE);
-  texture32.convertTo(out.texture, CV_16U);  // Saturating.
+  Texture(left, p.prefilter_cap, p.block_size, &out.texture);
 
   const int rows = g.rows_y1 - g.rows_y0;
   if (rows <= 0 || g.search_x1 <= g.search_x0) return out;
   // Bands: each starts by summing blockSize rows (the cost of blockSize / 2 row moves), so they
-  // are at least 10 * (blockSize - 1) rows high, as cv::StereoBM's stripes (at most about 10 %
-  // extra work), but one per thread where the image has the rows for it.
+  // are at most 10 * (blockSize - 1) rows high only where that gives one per thread or more, as
+  // cv::StereoBM's stripes (at most about 10 % extra work), and never under 2 · blockSize + 8.
   const int threads = tbb::this_task_arena::max_concurrency();
-  const int tall = (rows + 10 * (p.block_size - 1) - 1) / (10 * (p.block_size - 1));
-  const int bands =
-      threads <= 1 ? 1
-                   : std::clamp(std::max(tall, std::min(threads, rows / (2 * p.block_size + 8))), 1,
-                                4 * threads);
+  int bands = 1;
+  if (threads > 1) {
+    const int tall = (rows + 10 * (p.block_size - 1) - 1) / (10 * (p.block_size - 1));
+    const int most = std::max(1, rows / (2 * p.block_size + 8));  // Bands of 2·blockSize + 8 rows.
+    // A multiple of the thread count: 3 equal bands on 2 threads leave one thread idle for a
+    // third of the search (the 640x480 pair at blockSize 21).
+    bands = std::min(most, (std::max(tall, threads) + threads - 1) / threads * threads);
+    if (bands > threads) bands -= bands % threads;
+  }
   const bool shorts =
       static_cast<long>(p.block_size) * p.block_size * 2 * p.prefilter_cap < (1L << 16);
 #ifdef STEREOLOOP_HAVE_AVX2_KERNELS

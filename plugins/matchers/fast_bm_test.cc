@@ -8,6 +8,7 @@
 #include <cstring>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <memory>
 #include <opencv2/core.hpp>
@@ -313,6 +314,37 @@ TEST(FastBm, EverySimdLevelGivesTheSameMapsBitForBit) {
     EXPECT_TRUE(same_where_valid(a.cost_curvature, b.cost_curvature));
     EXPECT_TRUE(same(a.cost_right_disparity, b.cost_right_disparity));
     EXPECT_GT(cv::countNonZero(a.valid), static_cast<int>(a.valid.total() / 4));
+  }
+}
+
+// The search's row bands and the texture's stripes follow the thread count; the maps do not:
+// 1, 2, 3 and 5 threads (one band, a band per thread, and counts that split 3 or 5 ways) give
+// the same disparity, validity and texture-dependent decisions bit for bit, cv::StereoBM's. The
+// synthetic pair's texture sums at blockSize 11 lie near 3300 (its gradients saturate the
+// pre-filter cap), so the threshold there rejects about a quarter of the pixels on texture alone.
+TEST(FastBm, TheThreadCountDoesNotChangeTheMaps) {
+  const StereoPair pair = LoadScene("synthetic:width=317,height=263,seed=3");
+  const ParameterSet p = {{"numDisparities", 48},
+                          {"blockSize", 11},
+                          {"textureThreshold", 3300},
+                          {"uniquenessRatio", 5}};
+  std::vector<Disparity> maps;
+  for (int threads : {1, 2, 3, 5}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      FastBm m;
+      m.SetCostRightView(true);
+      maps.push_back(m.Compute(pair, p));
+    });
+  }
+  // Between a quarter and three quarters valid: the texture test decides many pixels.
+  EXPECT_GT(cv::countNonZero(maps[0].valid), static_cast<int>(maps[0].valid.total() / 4));
+  EXPECT_LT(cv::countNonZero(maps[0].valid), static_cast<int>(maps[0].valid.total() * 3 / 4));
+  EXPECT_TRUE(SameMap(maps[0], Reference(pair, p))) << "not cv::StereoBM's map";
+  for (std::size_t i = 1; i < maps.size(); ++i) {
+    EXPECT_TRUE(SameMap(maps[0], maps[i])) << "thread count #" << i;
+    // The best SAD is meaningful where the pixel is valid (elsewhere it may be unwritten).
+    EXPECT_EQ(cv::countNonZero((maps[0].best_cost != maps[i].best_cost) & maps[0].valid), 0);
   }
 }
 
