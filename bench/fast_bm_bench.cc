@@ -23,7 +23,7 @@
 //   OpenLoopFrame / OnlineFrame  one AdaptiveMatcher::Compute per frame on fast-bm, frames
 //                  cycling through eight exposures of the scene (a new search each frame): in
 //                  fixed mode (the open loop), and adaptive with fast-bm's online preset
-//                  (bm-online: a decision grid per search, a blockSize probe every tenth search)
+//                  (bm-online: a decision grid per search, a blockSize probe on every search)
 //                  under the default adaptive.max_overhead (0.15); OnlineFrameEverySearch the
 //                  same unbounded (max_overhead 0: a search on every frame);
 //   PlantSweepU / PlantSweep2D  the 101 and 808 points through MatcherPlant::EvaluateBatch from

@@ -15,7 +15,7 @@ ground truth (gt-bad-2, gt-density, gt-err-2):
   open loop     fixed parameters: OpenCV's defaults, the start point of every loop;
   frame-search  `stereoloop track` with no loop flags, i.e. fast-bm's online preset bm-online: on
                 every frame a 9 x 9 grid of uniquenessRatio x speckleWindowSize decided in one
-                batch on the frame's search, then a finer grid around its best point, every tenth search also the same with blockSize one step
+                batch on the frame's search, then a finer grid around its best point, every search also the same with blockSize one step
                 away, minimising search-predicted-bad-2 subject to search-predicted-wrong-2 no
                 higher than at the start point on the same frame;
   online es p8  `stereoloop track --preset p8-voxels`: extremum seeking on uniquenessRatio, one

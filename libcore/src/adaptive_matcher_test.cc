@@ -145,7 +145,7 @@ TEST_F(AdaptiveMatcherTest, FastBmSearchesEveryFrameWithTheOnlinePreset) {
   c.adaptive.max_overhead = 0.0;  // Unbounded: a search on every frame.
   AdaptiveMatcher adaptive(c);
   EXPECT_EQ(adaptive.objective().ToString(), "search-predicted-bad-2");
-  // The preset probes blockSize every tenth search.
+  // The preset probes blockSize on every search.
   const PhotometricSchedule schedule = PhotometricSchedule::Parse("frames=12,exposure=1:0.5");
   const auto plain = MatcherRegistry::Instance().Create("fast-bm");
   double block = 21.0;  // BM's default, the start.

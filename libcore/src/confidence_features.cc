@@ -38,7 +38,14 @@ constexpr FeatureDefinition kDefinitions[kFeatureCount] = {
     {"cost-best", 0.0f, 24.0f, true},           // SAD per block pixel [grey levels]
     {"cost-curvature", 0.0f, 32.0f, true},      // SAD per block pixel [grey levels]
 };
-static_assert(kFeatureCount <= kMaxConfidenceFeatures);
+
+// The matcher's window side [px], the same for every pixel of a map, after the pass's features
+// in both models. The window changes what the other features read (a small window's disparities
+// are noisier and its costs smaller where they are right): without it, an additive model
+// predicted more wrong pixels at blockSize 15 than at 21 on its own training scenes while
+// gt-err-2 fell (docs/results.md, Study 7). One bin per odd size 3..33, 35 and above in the last.
+constexpr FeatureDefinition kBlockSize = {"block-size", 3.0f, 35.0f, false};
+static_assert(kFeatureCount + 1 <= kMaxConfidenceFeatures);
 
 float ParameterOr(const Observation& observation, const char* name, float fallback) {
   const MatchSource& source = *observation.source();
@@ -55,6 +62,7 @@ std::vector<FeatureDefinition> ConfidenceFeatureDefinitions(FeatureInputs inputs
   for (const auto& d : kDefinitions) {
     if (!d.needs_costs || inputs == FeatureInputs::kDisparityAndCosts) out.push_back(d);
   }
+  out.push_back(kBlockSize);
   return out;
 }
 
@@ -90,8 +98,8 @@ ConfidenceFeatures::ConfidenceFeatures(const Observation& observation, FeatureIn
   disparity_ = disparity.value;
   min_disparity_ = ParameterOr(observation, "minDisparity", 0.0f);
   num_disparities_ = std::max(1.0f, ParameterOr(observation, "numDisparities", 64.0f));
-  const float block = ParameterOr(observation, "blockSize", 1.0f);
-  block_area_ = std::max(1.0f, block * block);
+  block_ = ParameterOr(observation, "blockSize", 1.0f);
+  block_area_ = std::max(1.0f, block_ * block_);
   if (inputs == FeatureInputs::kDisparityAndCosts) {
     // The right view from the same cost volume: no second matcher run.
     right_value_ = disparity.cost_right_disparity;
@@ -144,13 +152,17 @@ void ConfidenceFeatures::ComputeRows(int y0, int y1, const RowSink& sink) const 
   in.min_disparity = min_disparity_;
   in.num_disparities = num_disparities_;
   in.block_area = block_area_;
-  in.num_features = count();
+  const int pass_features = count() - 1;  // The pass's; block-size is the last.
+  in.num_features = pass_features;
+  // The constant feature's row, padded as the pass's rows are (readers may load whole vectors).
+  const std::vector<float> block_row(static_cast<std::size_t>(in.width) + 32, block_);
   FeatureRow row;
   row.width = in.width;
   const confidence_pass::RowSink adapter = [&](int y, const float* const* values) {
     row.y = y;
     row.valid = valid_.ptr<uchar>(y);
-    for (int j = 0; j < count(); ++j) row.values[static_cast<std::size_t>(j)] = values[j];
+    for (int j = 0; j < pass_features; ++j) row.values[static_cast<std::size_t>(j)] = values[j];
+    row.values[static_cast<std::size_t>(pass_features)] = block_row.data();
     sink(row);
   };
   std::vector<unsigned char> scratch(confidence_pass::ScratchBytes(in.width));

@@ -66,7 +66,7 @@ std::vector<Preset> BuiltInPresets() {
        "track's and AdaptiveMatcher's loop for fast-bm (Study 7, docs/results.md): "
        "frame-search on every frame over uniquenessRatio 0..50 and speckleWindowSize 0..200 "
        "(speckleRange 4), decided in one batch on the frame's search and refined around the "
-       "best point, with blockSize 7..35 probed one step away every tenth search, minimising "
+       "best point, with blockSize 7..35 probed one step away on every search, minimising "
        "search-predicted-bad-2 subject to search-predicted-wrong-2 no higher than at the start "
        "point on the same frame",
        {"uniquenessRatio=0:50", "blockSize=7:35", "speckleWindowSize=0:200"},

@@ -199,6 +199,18 @@ void CompileStumps(const cv::ml::Boost& boost, int features, std::vector<float>*
   }
 }
 
+// The last feature, block-size, is the same for every pixel of a map: its stumps alone fit each
+// window size's handful of maps (24 per scene, spread over 16 sizes) and left steps that went up
+// and down from one size to the next (at blockSize 17 and 27 a point of predicted-err-2 above
+// their neighbours on teddy), which a loop moving blockSize would chase. Its table becomes one
+// slope (FitTableToLine).
+void SmoothWindowTable(const Samples& set, int features, std::vector<float>* tables) {
+  const int j = features - 1;
+  std::vector<long> counts(kFeatureBins, 0);
+  for (long i = 0; i < set.size(); ++i) ++counts[set.bins[static_cast<std::size_t>(i * features + j)]];
+  FitTableToLine(counts, tables->data() + static_cast<std::size_t>(j) * kFeatureBins);
+}
+
 std::vector<float> Scores(const ConfidenceModel& model, const Samples& s) {
   std::vector<float> out(static_cast<std::size_t>(s.size()));
   const int f = model.feature_count();
@@ -241,6 +253,25 @@ bool ConfidenceTrainOptions::IsValid(std::string* error) const {
   if (weak_count < 1) return fail("weak_count must be >= 1");
   if (out.empty()) return fail("no output model file");
   return true;
+}
+
+void FitTableToLine(const std::vector<long>& counts, float* table) {
+  double n = 0, sb = 0, st = 0, sbb = 0, sbt = 0;
+  for (int b = 0; b < kFeatureBins && b < static_cast<int>(counts.size()); ++b) {
+    const double w = static_cast<double>(counts[static_cast<std::size_t>(b)]);
+    n += w;
+    sb += w * b;
+    st += w * table[b];
+    sbb += w * b * b;
+    sbt += w * b * table[b];
+  }
+  if (n <= 0) return;
+  const double mean_b = sb / n, mean_t = st / n;
+  const double var = sbb / n - mean_b * mean_b;
+  const double slope = var > 1e-12 ? (sbt / n - mean_b * mean_t) / var : 0.0;
+  for (int b = 0; b < kFeatureBins; ++b) {
+    table[b] = static_cast<float>(mean_t + slope * (b - mean_b));
+  }
 }
 
 void FitIsotonic(std::vector<std::pair<float, float>> score_label, std::vector<float>* scores,
@@ -384,6 +415,7 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
       throw Error("confidence training: the compiled stump tables differ from Boost's output by " +
                   std::to_string(compiled_max_difference));
     }
+    SmoothWindowTable(set, features, tables);
   };
   const auto uncalibrated_model = [&](const std::vector<float>& tables, float bias) {
     return ConfidenceModel(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});

@@ -28,6 +28,30 @@ TEST(FitIsotonic, PoolsAdjacentViolators) {
   EXPECT_EQ(p, (std::vector<float>{0.5f, 1.0f}));
 }
 
+// The block-size table becomes one slope: a jagged table with samples in a few bins is replaced
+// by the weighted least-squares line through it, empty bins included.
+TEST(FitTableToLine, WeightedLeastSquaresLineOverTheBins) {
+  std::vector<float> table(kFeatureBins, 0.0f);
+  std::vector<long> counts(kFeatureBins, 0);
+  // Bins 2, 4 and 6 hold 1, 2 and 1 samples at scores 0, 3 and 2: the weighted line through
+  // (2, 0), (4, 3) x2, (6, 2) has slope 0.5 and passes through (4, 2).
+  table[2] = 0.0f, counts[2] = 1;
+  table[4] = 3.0f, counts[4] = 2;
+  table[6] = 2.0f, counts[6] = 1;
+  table[10] = 100.0f;  // No samples: ignored, then on the line.
+  FitTableToLine(counts, table.data());
+  for (int b = 0; b < kFeatureBins; ++b) EXPECT_NEAR(table[b], 2.0 + 0.5 * (b - 4), 1e-5) << b;
+
+  std::vector<float> flat(kFeatureBins, 7.0f);
+  FitTableToLine(std::vector<long>(kFeatureBins, 0), flat.data());
+  EXPECT_EQ(flat[3], 7.0f) << "no samples: the table stays";
+  std::vector<long> one(kFeatureBins, 0);
+  one[5] = 10;
+  flat[5] = 4.0f;
+  FitTableToLine(one, flat.data());
+  EXPECT_NEAR(flat[0], 4.0f, 1e-6) << "one bin: a flat line at its score";
+}
+
 TEST(ScoreConfidence, PerfectRankingReachesTheOptimumAndCalibrationIsMeasured) {
   // 1000 pixels, 100 bad; the perfect ranking puts every bad one last.
   std::vector<float> p(1000);
@@ -80,6 +104,17 @@ TEST(TrainConfidence, RetrainsDeterministicallyOnATinySetAndTheModelPredicts) {
   EXPECT_TRUE(fs::exists(dir / "a.json"));
 
   const ConfidenceModel model = ConfidenceModel::Load(dir / "a.yml");
+  // block-size, the last feature, enters the score as one slope: equal steps between bins.
+  ASSERT_EQ(ConfidenceFeatureNames(FeatureInputs::kDisparity).back(), "block-size");
+  std::vector<int> bins(static_cast<std::size_t>(model.feature_count()), 0);
+  std::vector<float> by_window;
+  for (int b = 0; b < kFeatureBins; ++b) {
+    bins.back() = b;
+    by_window.push_back(model.Score(bins.data()));
+  }
+  for (int b = 2; b < kFeatureBins; ++b) {
+    EXPECT_NEAR(by_window[b] - by_window[b - 1], by_window[1] - by_window[0], 1e-4) << b;
+  }
   const StereoPair pair = LoadScene("synthetic:width=320,height=240,seed=4");
   const auto matcher = MatcherRegistry::Instance().Create("opencv-bm");
   const ParameterSet params{{"numDisparities", 64}};

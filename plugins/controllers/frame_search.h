@@ -31,10 +31,13 @@ struct FrameSearchOptions {
   // the last point found, at the matcher's own cost.
   int period = 1;
   // Searches between two structural probes, >= 0 (0 = the structure stays at the start): the
-  // probe is made on a frame that searches, whose search it shares. The default 10 was chosen
-  // on Study 7's tuning scenes (docs/results.md): probing on every search lowered gt-bad-2 on
-  // more sequences, but raised the outliers on half of those.
-  int structure_period = 10;
+  // probe is made on a frame that searches, whose search it shares. The default 1 (a probe on
+  // every search) was chosen on Study 7's tuning scenes (docs/results.md) with the confidence of
+  // feature version 5, whose error estimate follows blockSize: 15 of 16 sequences with a lower
+  // gt-bad-2 and no more outliers, against 13 with a probe every tenth search. Under version 4
+  // probing on every search raised the outliers on a quarter of the sequences, and the default
+  // was 10.
+  int structure_period = 1;
   // How much lower [cost units] a structural neighbour's best cost must be to move there, >= 0.
   // The presets' costs are fractions: 0.001 is a tenth of a point of a percentage metric. On
   // Study 7's tuning scenes 0.001 did as well as 0 and better than 0.005 (docs/results.md,

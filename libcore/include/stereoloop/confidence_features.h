@@ -15,7 +15,7 @@ class Observation;
 
 // The version of the feature definitions below. A model records the version it was trained on,
 // and a model of another version is refused: retrain it (experiments/confidence/train).
-inline constexpr int kConfidenceFeatureVersion = 4;
+inline constexpr int kConfidenceFeatureVersion = 5;
 
 // Which inputs a feature needs: every matcher's disparity maps and images, or the matching costs
 // that only matchers which keep them expose (fast-bm: Disparity::best_cost, uniqueness_margin
@@ -35,7 +35,8 @@ struct FeatureDefinition {
 inline constexpr int kFeatureBins = 32;
 inline constexpr int kMaxConfidenceFeatures = 16;
 
-// The features of `inputs`, in the model's order (the disparity features first, then the costs).
+// The features of `inputs`, in the model's order (the disparity features first, then the costs,
+// then the window size).
 std::vector<FeatureDefinition> ConfidenceFeatureDefinitions(FeatureInputs inputs);
 std::vector<std::string> ConfidenceFeatureNames(FeatureInputs inputs);
 
@@ -93,6 +94,7 @@ class ConfidenceFeatures {
   cv::Mat margin_;       // CV_32FC1 (costs only).
   cv::Mat curvature_;    // CV_32SC1 (costs only).
   float min_disparity_ = 0.0f, num_disparities_ = 1.0f;  // [px]
+  float block_ = 1.0f;                                   // blockSize [px]
   float block_area_ = 1.0f;                              // [px^2]
 };
 

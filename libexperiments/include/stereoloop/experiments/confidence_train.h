@@ -85,6 +85,12 @@ ConfidenceTrainOptions ReadConfidenceSpec(const std::filesystem::path& spec,
 void FitIsotonic(std::vector<std::pair<float, float>> score_label, std::vector<float>* scores,
                  std::vector<float>* probabilities);
 
+// Replaces a feature's kFeatureBins-entry score table by its least-squares straight line over the
+// bins, each bin weighted by its sample count (`counts`, kFeatureBins entries); bins without
+// samples take the line too. With no samples the table stays. Training applies it to the
+// block-size table (docs/metrics.md, "Model").
+void FitTableToLine(const std::vector<long>& counts, float* table);
+
 // The sparsification AUC, its optimum and the calibration of probabilities against labels.
 ConfidenceScore ScoreConfidence(const std::vector<float>& probability,
                                 const std::vector<unsigned char>& good);
