@@ -294,10 +294,13 @@ TEST(TuneCliTest, NoLoopFlagsUseTheMatchersRecommendedPreset) {
     const auto j = ReadJson(out / "result.json");
     EXPECT_EQ(j["controller"], "bayes") << matcher;
     EXPECT_EQ(j["objective"], "predicted-bad-2");
-    // The constraint relative to the start, resolved from its measurement before the search.
-    ASSERT_EQ(j["constraints"].size(), 1u);
+    // The constraints relative to the start, resolved from its measurement before the search.
+    ASSERT_EQ(j["constraints"].size(), 2u);
     EXPECT_THAT(j["constraints"][0].get<std::string>(), HasSubstr("predicted-err-2<="));
-    EXPECT_THAT(j["constraints"][0].get<std::string>(), ::testing::Not(HasSubstr("start")));
+    EXPECT_THAT(j["constraints"][1].get<std::string>(), HasSubstr("predicted-wrong-2<="));
+    for (const auto& c : j["constraints"]) {
+      EXPECT_THAT(c.get<std::string>(), ::testing::Not(HasSubstr("start")));
+    }
     EXPECT_EQ(j["objective_source"], "preset bm-expected-error");
     std::vector<std::string> names;
     for (const auto& a : j["actuators"]) names.push_back(a["name"].get<std::string>());

@@ -40,11 +40,13 @@ constexpr FeatureDefinition kDefinitions[kFeatureCount] = {
 };
 
 // The matcher's window side [px], the same for every pixel of a map, after the pass's features
-// in both models. The window changes what the other features read (a small window's disparities
-// are noisier and its costs smaller where they are right): without it, an additive model
-// predicted more wrong pixels at blockSize 15 than at 21 on its own training scenes while
-// gt-err-2 fell (docs/results.md, Study 7). One bin per odd size 3..33, 35 and above in the last.
-constexpr FeatureDefinition kBlockSize = {"block-size", 3.0f, 35.0f, false};
+// in the cost model. The window changes what the other features read (a small window's
+// disparities are noisier and its costs smaller where they are right): without it, the cost
+// model predicted more wrong pixels at blockSize 15 than at 21 on its own training scenes while
+// gt-err-2 fell (docs/results.md, Study 7). The disparity-only models (opencv-sgbm's, and BM's
+// without costs) do without it: with it, SGBM's expected-error loop moved to windows with more
+// outliers (docs/results.md, Study 6). One bin per odd size 3..33, 35 and above in the last.
+constexpr FeatureDefinition kBlockSize = {"block-size", 3.0f, 35.0f, true};
 static_assert(kFeatureCount + 1 <= kMaxConfidenceFeatures);
 
 float ParameterOr(const Observation& observation, const char* name, float fallback) {
@@ -62,7 +64,7 @@ std::vector<FeatureDefinition> ConfidenceFeatureDefinitions(FeatureInputs inputs
   for (const auto& d : kDefinitions) {
     if (!d.needs_costs || inputs == FeatureInputs::kDisparityAndCosts) out.push_back(d);
   }
-  out.push_back(kBlockSize);
+  if (inputs == FeatureInputs::kDisparityAndCosts) out.push_back(kBlockSize);
   return out;
 }
 
@@ -152,7 +154,8 @@ void ConfidenceFeatures::ComputeRows(int y0, int y1, const RowSink& sink) const 
   in.min_disparity = min_disparity_;
   in.num_disparities = num_disparities_;
   in.block_area = block_area_;
-  const int pass_features = count() - 1;  // The pass's; block-size is the last.
+  // The pass's features; the cost model's last, block-size, is the same for every pixel.
+  const int pass_features = in.costs ? count() - 1 : count();
   in.num_features = pass_features;
   // The constant feature's row, padded as the pass's rows are (readers may load whole vectors).
   const std::vector<float> block_row(static_cast<std::size_t>(in.width) + 32, block_);
@@ -162,7 +165,7 @@ void ConfidenceFeatures::ComputeRows(int y0, int y1, const RowSink& sink) const 
     row.y = y;
     row.valid = valid_.ptr<uchar>(y);
     for (int j = 0; j < pass_features; ++j) row.values[static_cast<std::size_t>(j)] = values[j];
-    row.values[static_cast<std::size_t>(pass_features)] = block_row.data();
+    if (in.costs) row.values[static_cast<std::size_t>(pass_features)] = block_row.data();
     sink(row);
   };
   std::vector<unsigned char> scratch(confidence_pass::ScratchBytes(in.width));

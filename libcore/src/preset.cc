@@ -30,12 +30,15 @@ std::vector<Preset> BuiltInPresets() {
        "Study 6's loop for block matching (docs/results.md): bayes (Study 8's most "
        "sample-efficient controller) on uniquenessRatio 0..50, blockSize 7..35, "
        "textureThreshold 0..20 and speckleWindowSize 0..200 (speckleRange 4), minimising the "
-       "learned confidence's predicted-bad-2 subject to predicted-err-2 no higher than at the "
-       "start",
+       "learned confidence's predicted-bad-2 subject to predicted-err-2 and predicted-wrong-2 no "
+       "higher than at the start",
        {"uniquenessRatio=0:50", "blockSize=7:35", "textureThreshold=0:20",
         "speckleWindowSize=0:200"},
        "predicted-bad-2",
-       {"predicted-err-2<=start"},
+       // The count bound since the cost model reads the window (feature version 5): with the rate
+       // bound alone the loop bought density with outliers on 1 of the 8 training scenes
+       // (tsukuba, +0.4 points of gt-err-2; Study 6, docs/results.md).
+       {"predicted-err-2<=start", "predicted-wrong-2<=start"},
        "bayes",
        {},
        {"speckleRange=4"},

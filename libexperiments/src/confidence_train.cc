@@ -199,7 +199,7 @@ void CompileStumps(const cv::ml::Boost& boost, int features, std::vector<float>*
   }
 }
 
-// The last feature, block-size, is the same for every pixel of a map: its stumps alone fit each
+// The cost model's last feature, block-size, is the same for every pixel of a map: its stumps alone fit each
 // window size's handful of maps (24 per scene, spread over 16 sizes) and left steps that went up
 // and down from one size to the next (at blockSize 17 and 27 a point of predicted-err-2 above
 // their neighbours on teddy), which a loop moving blockSize would chase. Its table becomes one
@@ -415,7 +415,9 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
       throw Error("confidence training: the compiled stump tables differ from Boost's output by " +
                   std::to_string(compiled_max_difference));
     }
-    SmoothWindowTable(set, features, tables);
+    if (ConfidenceFeatureNames(o.inputs).back() == "block-size") {
+      SmoothWindowTable(set, features, tables);
+    }
   };
   const auto uncalibrated_model = [&](const std::vector<float>& tables, float bias) {
     return ConfidenceModel(o.family, o.inputs, tables, bias, {0.0f}, {0.5f}, {});

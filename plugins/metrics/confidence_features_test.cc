@@ -140,8 +140,8 @@ class Reference {
       f.push_back(std::isfinite(m) ? m : 3.0);
       f.push_back(disparity.best_cost.at<int>(y, x) / (block_ * block_));
       f.push_back(disparity.cost_curvature.at<int>(y, x) / (block_ * block_));
+      f.push_back(block_);  // block-size
     }
-    f.push_back(block_);  // block-size
     return f;
   }
 

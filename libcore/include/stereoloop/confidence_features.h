@@ -35,8 +35,8 @@ struct FeatureDefinition {
 inline constexpr int kFeatureBins = 32;
 inline constexpr int kMaxConfidenceFeatures = 16;
 
-// The features of `inputs`, in the model's order (the disparity features first, then the costs,
-// then the window size).
+// The features of `inputs`, in the model's order (the disparity features first, then the costs
+// and the window size).
 std::vector<FeatureDefinition> ConfidenceFeatureDefinitions(FeatureInputs inputs);
 std::vector<std::string> ConfidenceFeatureNames(FeatureInputs inputs);
 
