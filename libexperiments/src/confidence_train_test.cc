@@ -118,44 +118,8 @@ TEST(TrainConfidence, RetrainsDeterministicallyOnATinySetAndTheModelPredicts) {
   fs::remove_all(dir);
 }
 
-// The cost model's last feature, block-size, enters the score as one slope (equal steps from
-// bin to bin), fitted on maps of several window sizes; the disparity-only models have no such
-// feature.
-TEST(TrainConfidence, TheCostModelsWindowSizeIsOneSlope) {
-  ASSERT_EQ(ConfidenceFeatureNames(FeatureInputs::kDisparityAndCosts).back(), "block-size");
-  for (const auto& name : ConfidenceFeatureNames(FeatureInputs::kDisparity)) {
-    EXPECT_NE(name, "block-size");
-  }
-  const fs::path dir = fs::temp_directory_path() / "stereoloop-confidence-window-test";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  ConfidenceTrainOptions o;
-  o.family = "bm";
-  o.matcher = "fast-bm";
-  o.inputs = FeatureInputs::kDisparityAndCosts;
-  o.fit = {{"synthetic-a", "synthetic:width=320,height=240,seed=1", {{"numDisparities", 64}}}};
-  o.calibration = {{"synthetic-b", "synthetic:width=320,height=240,seed=2", {{"numDisparities", 64}}}};
-  o.box = {"uniquenessRatio=0:30", "blockSize=5:25"};
-  o.parameter_sets = 6;
-  o.pixels_per_map = 400;
-  o.weak_count = 40;
-  o.seed = 3;
-  o.command = "test";
-  o.out = dir / "m.yml";
-  TrainConfidence(o, nullptr);
-  const ConfidenceModel model = ConfidenceModel::Load(dir / "m.yml");
-  std::vector<int> bins(static_cast<std::size_t>(model.feature_count()), 0);
-  std::vector<float> by_window;
-  for (int b = 0; b < kFeatureBins; ++b) {
-    bins.back() = b;
-    by_window.push_back(model.Score(bins.data()));
-  }
-  for (int b = 2; b < kFeatureBins; ++b) {
-    EXPECT_NEAR(by_window[b] - by_window[b - 1], by_window[1] - by_window[0], 1e-4) << b;
-  }
-  fs::remove_all(dir);
-}
-
+// Cross-fitted training of a cost model. Its last feature, block-size, enters the score as one
+// slope (equal steps from bin to bin); the disparity-only models have no such feature.
 TEST(TrainConfidence, CrossFittedCalibrationScoresEveryTrainingSceneOutOfFold) {
   const fs::path dir = fs::temp_directory_path() / "stereoloop-confidence-crossfit-test";
   fs::remove_all(dir);
@@ -183,6 +147,19 @@ TEST(TrainConfidence, CrossFittedCalibrationScoresEveryTrainingSceneOutOfFold) {
   EXPECT_EQ(model.provenance().fit_scenes, all);
   EXPECT_EQ(model.provenance().calibration_scenes, all);
   EXPECT_EQ(model.provenance().samples, a.fit_samples + a.calibration_samples);
+  ASSERT_EQ(ConfidenceFeatureNames(FeatureInputs::kDisparityAndCosts).back(), "block-size");
+  for (const auto& name : ConfidenceFeatureNames(FeatureInputs::kDisparity)) {
+    EXPECT_NE(name, "block-size");
+  }
+  std::vector<int> bins(static_cast<std::size_t>(model.feature_count()), 0);
+  std::vector<float> by_window;
+  for (int b = 0; b < kFeatureBins; ++b) {
+    bins.back() = b;
+    by_window.push_back(model.Score(bins.data()));
+  }
+  for (int b = 2; b < kFeatureBins; ++b) {
+    EXPECT_NEAR(by_window[b] - by_window[b - 1], by_window[1] - by_window[0], 1e-4) << b;
+  }
   o.out = dir / "b.yml";
   TrainConfidence(o, nullptr);
   EXPECT_EQ(ReadTextFile(dir / "nested" / "a.yml"), ReadTextFile(dir / "b.yml"))
