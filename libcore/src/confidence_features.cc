@@ -46,7 +46,7 @@ constexpr FeatureDefinition kDefinitions[kFeatureCount] = {
 // gt-err-2 fell (docs/results.md, Study 7). The disparity-only models (opencv-sgbm's, and BM's
 // without costs) do without it: with it, SGBM's expected-error loop moved to windows with more
 // outliers (docs/results.md, Study 6). One bin per odd size 3..33, 35 and above in the last.
-constexpr FeatureDefinition kBlockSize = {"block-size", 3.0f, 35.0f, true};
+constexpr FeatureDefinition kBlockSize = {"block-size", 3.0f, 35.0f, true, true};
 static_assert(kFeatureCount + 1 <= kMaxConfidenceFeatures);
 
 float ParameterOr(const Observation& observation, const char* name, float fallback) {

@@ -121,10 +121,18 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
   const cv::Mat& valid = features.valid();
   cv::Mat out(valid.size(), CV_32FC1);
   const std::vector<FeatureDefinition>& definitions = features.definitions();
-  const int n = feature_count_;
+  // A last feature with one value per map (the cost model's block-size) is looked up once per
+  // row and added last, where Score adds it: the same bits, one look-up less per pixel.
+  const bool per_map_last = feature_count_ > 0 && definitions.back().per_map;
+  const int n = per_map_last ? feature_count_ - 1 : feature_count_;  // Looked up per pixel.
   const float* tables = tables_.data();
   features.ForEachRow([&](const FeatureRow& row) {
     const int w = row.width;
+    const float last =
+        per_map_last && w > 0
+            ? tables[n * kFeatureBins +
+                     FeatureBin(definitions.back(), row.values[static_cast<std::size_t>(n)][0])]
+            : 0.0f;
     // Each feature's bins for the whole row, as offsets into `tables` (j * kFeatureBins + bin):
     // FeatureBin's arithmetic, by vectors; NaN (never expected) fails 0 < t and lands in bin 0.
     thread_local std::vector<int> offsets;
@@ -155,6 +163,7 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
       float score = bias_;
       const int* o = offsets.data() + x;
       for (int j = 0; j < n; ++j) score += tables[o[static_cast<std::size_t>(j) * stride]];
+      if (per_map_last) score += last;
       p[x] = Calibrate(score);
     };
     int x = 0;
@@ -173,6 +182,12 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
         s1 += tables[o[1]];
         s2 += tables[o[2]];
         s3 += tables[o[3]];
+      }
+      if (per_map_last) {
+        s0 += last;
+        s1 += last;
+        s2 += last;
+        s3 += last;
       }
       p[x] = Calibrate(s0);
       p[x + 1] = Calibrate(s1);

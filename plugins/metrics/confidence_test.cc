@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 
 #include "metrics/metric_test_util.h"
+#include "stereoloop/confidence_features.h"
 #include "stereoloop/confidence_model.h"
 #include "stereoloop/matcher.h"
 #include "stereoloop/observation.h"
@@ -146,6 +147,42 @@ TEST(ConfidenceMetrics, NeedASourceWithAConfidenceFamily) {
                                      std::nullopt, MatchSource{&untrained, {}});
   EXPECT_FALSE(metric->Applicable(untrained_source, &why));
   EXPECT_NE(why.find("no confidence model family"), std::string::npos) << why;
+}
+
+// Predict (rows of features, four pixels at a time, the per-map block-size looked up once) gives
+// the shipped cost model's Calibrate(Score(bins)) of every valid pixel bit for bit, at two
+// window sizes.
+TEST(ConfidenceModel, PredictEqualsTheScoreOfEveryPixel) {
+  const StereoPair pair = LoadScene("synthetic:width=203,height=151,seed=2");
+  const auto model = FindConfidenceModel("bm", FeatureInputs::kDisparityAndCosts);
+  ASSERT_TRUE(ConfidenceFeatureDefinitions(FeatureInputs::kDisparityAndCosts).back().per_map);
+  for (int block : {9, 21}) {
+    const auto matcher = MatcherRegistry::Instance().Create("fast-bm");
+    matcher->SetCostRightView(true);
+    const ParameterSet params = {{"numDisparities", 32}, {"blockSize", block}};
+    const Observation o(pair, matcher->Compute(pair, params), std::nullopt,
+                        MatchSource{matcher.get(), params});
+    const ConfidenceFeatures features(o, FeatureInputs::kDisparityAndCosts);
+    const cv::Mat p = model->Predict(features);
+    const auto& definitions = features.definitions();
+    std::vector<float> values(definitions.size());
+    std::vector<int> bins(definitions.size());
+    int checked = 0;
+    for (int y = 0; y < p.rows; ++y) {
+      for (int x = 0; x < p.cols; ++x) {
+        if (!features.valid().at<uchar>(y, x)) {
+          EXPECT_EQ(p.at<float>(y, x), 0.0f);
+          continue;
+        }
+        features.Values(x, y, values.data());
+        for (std::size_t j = 0; j < values.size(); ++j) bins[j] = FeatureBin(definitions[j], values[j]);
+        ASSERT_EQ(p.at<float>(y, x), model->Calibrate(model->Score(bins.data())))
+            << "(" << x << ", " << y << ") at blockSize " << block;
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, p.rows * p.cols / 4);
+  }
 }
 
 }  // namespace

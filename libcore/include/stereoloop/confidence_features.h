@@ -30,6 +30,8 @@ struct FeatureDefinition {
   float lo;
   float hi;
   bool needs_costs;
+  // The same value at every pixel of a map (block-size): a model looks its table up once per map.
+  bool per_map = false;
 };
 
 inline constexpr int kFeatureBins = 32;
