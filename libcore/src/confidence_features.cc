@@ -154,18 +154,21 @@ void ConfidenceFeatures::ComputeRows(int y0, int y1, const RowSink& sink) const 
   in.min_disparity = min_disparity_;
   in.num_disparities = num_disparities_;
   in.block_area = block_area_;
-  // The pass's features; the cost model's last, block-size, is the same for every pixel.
-  const int pass_features = in.costs ? count() - 1 : count();
+  // The pass's features; a last per-map one (the cost model's block-size) is the same for every
+  // pixel and comes from no pass.
+  const bool per_map_last = definitions_.back().per_map;
+  const int pass_features = per_map_last ? count() - 1 : count();
   in.num_features = pass_features;
   // The constant feature's row, padded as the pass's rows are (readers may load whole vectors).
-  const std::vector<float> block_row(static_cast<std::size_t>(in.width) + 32, block_);
+  const std::vector<float> block_row(per_map_last ? static_cast<std::size_t>(in.width) + 32 : 0,
+                                     block_);
   FeatureRow row;
   row.width = in.width;
   const confidence_pass::RowSink adapter = [&](int y, const float* const* values) {
     row.y = y;
     row.valid = valid_.ptr<uchar>(y);
     for (int j = 0; j < pass_features; ++j) row.values[static_cast<std::size_t>(j)] = values[j];
-    if (in.costs) row.values[static_cast<std::size_t>(pass_features)] = block_row.data();
+    if (per_map_last) row.values[static_cast<std::size_t>(pass_features)] = block_row.data();
     sink(row);
   };
   std::vector<unsigned char> scratch(confidence_pass::ScratchBytes(in.width));

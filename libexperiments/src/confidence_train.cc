@@ -199,15 +199,17 @@ void CompileStumps(const cv::ml::Boost& boost, int features, std::vector<float>*
   }
 }
 
-// The cost model's last feature, block-size, is the same for every pixel of a map: its stumps alone fit each
-// window size's handful of maps (24 per scene, spread over 16 sizes) and left steps that went up
-// and down from one size to the next (at blockSize 17 and 27 a point of predicted-err-2 above
-// their neighbours on teddy), which a loop moving blockSize would chase. Its table becomes one
-// slope (FitTableToLine).
+// The cost model's last feature, block-size, is the same for every pixel of a map (per_map): its
+// stumps alone fit each window size's handful of maps (24 per scene, spread over 16 sizes) and
+// left steps that went up and down from one size to the next (at blockSize 17 and 27 a point of
+// predicted-err-2 above their neighbours on teddy), which a loop moving blockSize would chase.
+// Its table becomes one slope (FitTableToLine).
 void SmoothWindowTable(const Samples& set, int features, std::vector<float>* tables) {
   const int j = features - 1;
   std::vector<long> counts(kFeatureBins, 0);
-  for (long i = 0; i < set.size(); ++i) ++counts[set.bins[static_cast<std::size_t>(i * features + j)]];
+  for (long i = 0; i < set.size(); ++i) {
+    ++counts[static_cast<std::size_t>(set.bins[static_cast<std::size_t>(i * features + j)])];
+  }
   FitTableToLine(counts, tables->data() + static_cast<std::size_t>(j) * kFeatureBins);
 }
 
@@ -415,7 +417,7 @@ ConfidenceTrainSummary TrainConfidence(const ConfidenceTrainOptions& o, std::ost
       throw Error("confidence training: the compiled stump tables differ from Boost's output by " +
                   std::to_string(compiled_max_difference));
     }
-    if (ConfidenceFeatureNames(o.inputs).back() == "block-size") {
+    if (ConfidenceFeatureDefinitions(o.inputs).back().per_map) {
       SmoothWindowTable(set, features, tables);
     }
   };

@@ -175,7 +175,9 @@ TEST(ConfidenceModel, PredictEqualsTheScoreOfEveryPixel) {
           continue;
         }
         features.Values(x, y, values.data());
-        for (std::size_t j = 0; j < values.size(); ++j) bins[j] = FeatureBin(definitions[j], values[j]);
+        for (std::size_t j = 0; j < values.size(); ++j) {
+          bins[j] = FeatureBin(definitions[j], values[j]);
+        }
         ASSERT_EQ(p.at<float>(y, x), model->Calibrate(model->Score(bins.data())))
             << "(" << x << ", " << y << ") at blockSize " << block;
         ++checked;
