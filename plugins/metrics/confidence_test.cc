@@ -164,9 +164,19 @@ TEST(ConfidenceModel, PredictEqualsTheScoreOfEveryPixel) {
                         MatchSource{matcher.get(), params});
     const ConfidenceFeatures features(o, FeatureInputs::kDisparityAndCosts);
     const cv::Mat p = model->Predict(features);
+    // Every pixel's bins from the streamed rows (which equal Values(x, y): the features test).
     const auto& definitions = features.definitions();
-    std::vector<float> values(definitions.size());
-    std::vector<int> bins(definitions.size());
+    const int n = features.count();
+    cv::Mat bins(p.rows, p.cols * n, CV_32S);
+    features.ForEachRow([&](const FeatureRow& row) {
+      int* b = bins.ptr<int>(row.y);
+      for (int x = 0; x < row.width; ++x) {
+        for (int j = 0; j < n; ++j) {
+          b[x * n + j] = FeatureBin(definitions[static_cast<std::size_t>(j)],
+                                    row.values[static_cast<std::size_t>(j)][x]);
+        }
+      }
+    });
     int checked = 0;
     for (int y = 0; y < p.rows; ++y) {
       for (int x = 0; x < p.cols; ++x) {
@@ -174,11 +184,7 @@ TEST(ConfidenceModel, PredictEqualsTheScoreOfEveryPixel) {
           EXPECT_EQ(p.at<float>(y, x), 0.0f);
           continue;
         }
-        features.Values(x, y, values.data());
-        for (std::size_t j = 0; j < values.size(); ++j) {
-          bins[j] = FeatureBin(definitions[j], values[j]);
-        }
-        ASSERT_EQ(p.at<float>(y, x), model->Calibrate(model->Score(bins.data())))
+        ASSERT_EQ(p.at<float>(y, x), model->Calibrate(model->Score(bins.ptr<int>(y) + x * n)))
             << "(" << x << ", " << y << ") at blockSize " << block;
         ++checked;
       }
