@@ -236,6 +236,8 @@ TEST_P(FastBmParity, CornersOfTheDomain) {
       {{"minDisparity", 60}, {"numDisparities", 32}, {"blockSize", 5}},
       {{"numDisparities", 16}, {"blockSize", 11}},
       {{"numDisparities", 128}, {"blockSize", 15}, {"disp12MaxDiff", 3}},
+      // A range without a loop of its own in the AVX2 kernels (their generic path).
+      {{"minDisparity", 3}, {"numDisparities", 80}, {"blockSize", 9}},
       {{"preFilterType", 0}},
       {{"preFilterType", 0}, {"preFilterSize", 5}, {"preFilterCap", 63}},
       {{"preFilterType", 0}, {"preFilterSize", 101}, {"blockSize", 7}},

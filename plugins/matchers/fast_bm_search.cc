@@ -114,16 +114,19 @@ void SearchBand(const cv::Mat& left, const cv::Mat& right, const BmParams& p, co
     const uchar* ra_row = right.ptr<uchar>(r_add);
     const uchar* ls_row = left.ptr<uchar>(r_sub);
     const uchar* rs_row = right.ptr<uchar>(r_sub);
+    if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
+#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
+      avx2::MoveRow16(columns.data(), ncols, nd, lcol.data(), rcol.data(), la_row, ra_row, ls_row,
+                      rs_row);
+#endif
+      return;
+    }
     for (int i = 0; i < ncols; ++i) {
       const uchar la = la_row[lcol[i]], ls = ls_row[lcol[i]];
       const uchar* __restrict ra = ra_row + rcol[i];
       const uchar* __restrict rs = rs_row + rcol[i];
       T* __restrict v = columns.data() + static_cast<std::size_t>(i) * nd;
-      if constexpr (std::is_same_v<T, uint16_t> && kAvx2) {
-#ifdef STEREOLOOP_HAVE_AVX2_KERNELS
-        avx2::MoveColumn16(v, la, ra, ls, rs, nd);
-#endif
-      } else if constexpr (std::is_same_v<T, uint16_t>) {
+      if constexpr (std::is_same_v<T, uint16_t>) {
         const cv::v_uint8x16 vla = cv::v_setall_u8(la), vls = cv::v_setall_u8(ls);
         for (int d = 0; d < nd; d += 16) {
           cv::v_uint16x8 a0, a1, s0, s1;

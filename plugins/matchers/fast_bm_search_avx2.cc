@@ -26,10 +26,11 @@ inline __m256i AbsDiff8(__m256i a, __m256i b) {
   return _mm256_or_si256(_mm256_subs_epu8(a, b), _mm256_subs_epu8(b, a));
 }
 
-// a < b for unsigned 16-bit lanes (AVX2 compares signed: flip the sign bits).
-inline __m256i LessU16(__m256i a, __m256i b) {
-  const __m256i sign = _mm256_set1_epi16(static_cast<short>(0x8000));
-  return _mm256_cmpgt_epi16(_mm256_xor_si256(b, sign), _mm256_xor_si256(a, sign));
+// Every lane set to the smallest of v's 16 unsigned 16-bit lanes, without leaving the vector
+// registers (a round trip through a general register would lengthen each pixel's chain).
+inline __m256i BroadcastMinU16(__m256i v) {
+  const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+  return _mm256_broadcastw_epi16(_mm_minpos_epu16(m));
 }
 
 // The smallest of 16 unsigned 16-bit lanes.
@@ -59,27 +60,37 @@ inline __attribute__((always_inline)) void Scan(std::uint16_t* sad, const std::u
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sub + d)));
       _mm256_storeu_si256(p, v);
     }
-    const __m256i smaller = LessU16(v, v1);
-    v2 = _mm256_blendv_epi8(_mm256_min_epu16(v2, v), v1, smaller);
-    i1 = _mm256_blendv_epi8(i1, idx, smaller);
-    v1 = _mm256_min_epu16(v1, v);
+    // held: v1 <= v, i.e. v is not smaller than the lane's minimum so far (unsigned, from
+    // min(v1, v) == v1: no sign flips).
+    const __m256i lower = _mm256_min_epu16(v1, v);
+    const __m256i held = _mm256_cmpeq_epi16(lower, v1);
+    v2 = _mm256_blendv_epi8(v1, _mm256_min_epu16(v2, v), held);
+    i1 = _mm256_blendv_epi8(idx, i1, held);
+    v1 = lower;
     idx = _mm256_add_epi16(idx, sixteen);
   }
-  const std::uint16_t m = MinU16(v1);
-  const __m256i at_min = _mm256_cmpeq_epi16(v1, _mm256_set1_epi16(static_cast<short>(m)));
-  const int mind = MinU16(_mm256_blendv_epi8(all, i1, at_min));
-  // i1 within mind +- 1: (i1 - (mind - 1)) mod 2^16 < 3.
-  const __m256i offset = _mm256_sub_epi16(i1, _mm256_set1_epi16(static_cast<short>(mind - 1)));
-  const __m256i excluded = LessU16(offset, _mm256_set1_epi16(3));
-  *best = m;
-  *best_index = mind;
+  const __m256i m = BroadcastMinU16(v1);
+  const __m256i mind = BroadcastMinU16(_mm256_blendv_epi8(all, i1, _mm256_cmpeq_epi16(v1, m)));
+  // i1 within mind +- 1: (i1 - (mind - 1)) mod 2^16 <= 2, i.e. min(offset, 2) == offset.
+  const __m256i offset = _mm256_sub_epi16(_mm256_add_epi16(i1, _mm256_set1_epi16(1)), mind);
+  const __m256i excluded =
+      _mm256_cmpeq_epi16(_mm256_min_epu16(offset, _mm256_set1_epi16(2)), offset);
+  *best = static_cast<std::uint16_t>(_mm256_extract_epi16(m, 0));
+  *best_index = static_cast<std::uint16_t>(_mm256_extract_epi16(mind, 0));
   *second = MinU16(_mm256_blendv_epi8(v1, v2, excluded));
 }
 
 }  // namespace
 
-void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std::uint8_t ls,
-                  const std::uint8_t* rs, int nd) {
+namespace {
+
+// v[d] += |la - ra[d]| - |ls - rs[d]| for d < nd (16 * kVectors when kVectors > 0, else nd_any;
+// a multiple of 16): one window column moved down a row.
+template <int kVectors>
+inline __attribute__((always_inline)) void MoveColumn(std::uint16_t* v, std::uint8_t la,
+                                                      const std::uint8_t* ra, std::uint8_t ls,
+                                                      const std::uint8_t* rs, int nd_any) {
+  const int nd = kVectors > 0 ? 16 * kVectors : nd_any;
   const __m256i vla = _mm256_set1_epi8(static_cast<char>(la));
   const __m256i vls = _mm256_set1_epi8(static_cast<char>(ls));
   int d = 0;
@@ -96,7 +107,7 @@ void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std
     _mm256_storeu_si256(p0, _mm256_sub_epi16(_mm256_add_epi16(_mm256_loadu_si256(p0), a0), s0));
     _mm256_storeu_si256(p1, _mm256_sub_epi16(_mm256_add_epi16(_mm256_loadu_si256(p1), a1), s1));
   }
-  if (d < nd) {  // The last 16 disparities (nd is a multiple of 16).
+  if (d < nd) {  // The last 16 disparities.
     const __m128i la16 = _mm_set1_epi8(static_cast<char>(la));
     const __m128i ls16 = _mm_set1_epi8(static_cast<char>(ls));
     const __m128i r_a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ra + d));
@@ -110,16 +121,90 @@ void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std
   }
 }
 
+template <int kVectors>
+void MoveRow(std::uint16_t* columns, int ncols, int nd, const int* lcol, const int* rcol,
+             const std::uint8_t* la_row, const std::uint8_t* ra_row, const std::uint8_t* ls_row,
+             const std::uint8_t* rs_row) {
+  for (int i = 0; i < ncols; ++i) {
+    MoveColumn<kVectors>(columns + static_cast<std::size_t>(i) * nd, la_row[lcol[i]],
+                         ra_row + rcol[i], ls_row[lcol[i]], rs_row + rcol[i], nd);
+  }
+}
+
+}  // namespace
+
+void MoveRow16(std::uint16_t* columns, int ncols, int nd, const int* lcol, const int* rcol,
+               const std::uint8_t* la_row, const std::uint8_t* ra_row,
+               const std::uint8_t* ls_row, const std::uint8_t* rs_row) {
+  switch (nd) {  // The common ranges get their own loop, as ScanRow16.
+#define STEREOLOOP_MOVE_ROW(n)                                                         \
+  case 16 * (n):                                                                        \
+    return MoveRow<(n)>(columns, ncols, nd, lcol, rcol, la_row, ra_row, ls_row, rs_row);
+    STEREOLOOP_MOVE_ROW(1)
+    STEREOLOOP_MOVE_ROW(2)
+    STEREOLOOP_MOVE_ROW(3)
+    STEREOLOOP_MOVE_ROW(4)
+    STEREOLOOP_MOVE_ROW(6)
+    STEREOLOOP_MOVE_ROW(8)
+    STEREOLOOP_MOVE_ROW(10)
+    STEREOLOOP_MOVE_ROW(12)
+    STEREOLOOP_MOVE_ROW(16)
+#undef STEREOLOOP_MOVE_ROW
+    default:
+      return MoveRow<0>(columns, ncols, nd, lcol, rcol, la_row, ra_row, ls_row, rs_row);
+  }
+}
+
 void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::uint16_t* sub,
                      int nd, std::uint16_t* best, int* best_index, std::uint16_t* second) {
   Scan(sad, add, sub, nd, best, best_index, second);
 }
 
-void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
-               int count, int* best, int* second, int* prev, int* next, int* index,
-               const RightView* right) {
+namespace {
+
+// One pixel's update of the right view's winners (ScanRow16's `right`).
+inline __attribute__((always_inline)) void UpdateRightView(const std::uint16_t* sad, int nd,
+                                                           int j, const RightView& right) {
   const __m256i lane = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
   const __m256i sign = _mm256_set1_epi16(static_cast<short>(0x8000));
+  // sad[k] is the cost of right column x - maxD + k at disparity maxD - k (x = x0 + j): the
+  // slice of the right row's winners takes the smaller cost, the larger disparity on ties.
+  const int base = right.x0 + j - right.max_disparity;
+  const int k0 = std::max(0, -base);
+  const int k1 = std::min(nd, right.width - base);
+  std::uint16_t* rb = right.best + base;
+  short* rd = right.disparity + base;
+  const short top = static_cast<short>(right.max_disparity);
+  int k = k0;
+  for (; k + 16 <= k1; k += 16) {
+    const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sad + k));
+    const __m256i held = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rb + k));
+    // cost <= held, unsigned: not (held < cost).
+    const __m256i take = _mm256_xor_si256(
+        _mm256_cmpgt_epi16(_mm256_xor_si256(cost, sign), _mm256_xor_si256(held, sign)),
+        _mm256_set1_epi16(-1));
+    const __m256i disparity =
+        _mm256_sub_epi16(_mm256_set1_epi16(static_cast<short>(top - k)), lane);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(rb + k), _mm256_min_epu16(cost, held));
+    _mm256_storeu_si256(
+        reinterpret_cast<__m256i*>(rd + k),
+        _mm256_blendv_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(rd + k)),
+                           disparity, take));
+  }
+  for (; k < k1; ++k) {
+    const bool take = sad[k] <= rb[k];
+    rb[k] = take ? sad[k] : rb[k];
+    rd[k] = take ? static_cast<short>(top - k) : rd[k];
+  }
+}
+
+// ScanRow16 for nd = 16 * kVectors when kVectors > 0 (the loops over the disparities fully
+// unrolled: a constant trip count), any nd when kVectors is 0.
+template <int kVectors>
+void ScanRow(std::uint16_t* sad, const std::uint16_t* columns, int nd_any, int half, int first,
+             int count, int* best, int* second, int* prev, int* next, int* index,
+             const RightView* right) {
+  const int nd = kVectors > 0 ? 16 * kVectors : nd_any;
   for (int j = 0; j < count; ++j) {
     const std::uint16_t* add = nullptr;
     const std::uint16_t* sub = nullptr;
@@ -135,36 +220,33 @@ void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int hal
     next[j] = sad[mind + 1 < nd ? mind + 1 : nd - 2];
     prev[j] = sad[mind > 0 ? mind - 1 : 1];
     index[j] = mind;
-    if (right == nullptr) continue;
-    // sad[k] is the cost of right column x - maxD + k at disparity maxD - k (x = x0 + j): the
-    // slice of the right row's winners takes the smaller cost, the larger disparity on ties.
-    const int base = right->x0 + j - right->max_disparity;
-    const int k0 = std::max(0, -base);
-    const int k1 = std::min(nd, right->width - base);
-    std::uint16_t* rb = right->best + base;
-    short* rd = right->disparity + base;
-    const short top = static_cast<short>(right->max_disparity);
-    int k = k0;
-    for (; k + 16 <= k1; k += 16) {
-      const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sad + k));
-      const __m256i held = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rb + k));
-      // cost <= held, unsigned: not (held < cost).
-      const __m256i take = _mm256_xor_si256(
-          _mm256_cmpgt_epi16(_mm256_xor_si256(cost, sign), _mm256_xor_si256(held, sign)),
-          _mm256_set1_epi16(-1));
-      const __m256i disparity =
-          _mm256_sub_epi16(_mm256_set1_epi16(static_cast<short>(top - k)), lane);
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(rb + k), _mm256_min_epu16(cost, held));
-      _mm256_storeu_si256(
-          reinterpret_cast<__m256i*>(rd + k),
-          _mm256_blendv_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(rd + k)),
-                             disparity, take));
-    }
-    for (; k < k1; ++k) {
-      const bool take = sad[k] <= rb[k];
-      rb[k] = take ? sad[k] : rb[k];
-      rd[k] = take ? static_cast<short>(top - k) : rd[k];
-    }
+    if (right != nullptr) UpdateRightView(sad, nd, j, *right);
+  }
+}
+
+}  // namespace
+
+void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
+               int count, int* best, int* second, int* prev, int* next, int* index,
+               const RightView* right) {
+  switch (nd) {  // The common ranges (BM's default 64, the street scenes' 128, ...).
+#define STEREOLOOP_SCAN_ROW(n)                                                               \
+  case 16 * (n):                                                                              \
+    return ScanRow<(n)>(sad, columns, nd, half, first, count, best, second, prev, next, index, \
+                        right);
+    STEREOLOOP_SCAN_ROW(1)
+    STEREOLOOP_SCAN_ROW(2)
+    STEREOLOOP_SCAN_ROW(3)
+    STEREOLOOP_SCAN_ROW(4)
+    STEREOLOOP_SCAN_ROW(6)
+    STEREOLOOP_SCAN_ROW(8)
+    STEREOLOOP_SCAN_ROW(10)
+    STEREOLOOP_SCAN_ROW(12)
+    STEREOLOOP_SCAN_ROW(16)
+#undef STEREOLOOP_SCAN_ROW
+    default:
+      return ScanRow<0>(sad, columns, nd, half, first, count, best, second, prev, next, index,
+                        right);
   }
 }
 

@@ -1,5 +1,5 @@
 // fast-bm's innermost loops for AVX2 (fast_bm_search_avx2.cc), chosen at run time by
-// stereoloop/simd.h's level: the column-sum update of the SAD search's row move, the per-pixel
+// stereoloop/simd.h's level: the SAD search's row move (every column sum), the per-pixel
 // best / second-best scan, and the row's finish (sub-pixel fit, ratio, margin). The same integer arithmetic as the 128-bit loops in
 // fast_bm_search.cc, in 32- and 16-lane vectors: bit-identical results.
 #pragma once
@@ -8,10 +8,13 @@
 
 namespace stereoloop::matchers::fast_bm::avx2 {
 
-// v[d] += |la - ra[d]| - |ls - rs[d]| for d < nd, in 16-bit wrapping arithmetic (nd a multiple of
-// 16): one window column's SADs moved down a row.
-void MoveColumn16(std::uint16_t* v, std::uint8_t la, const std::uint8_t* ra, std::uint8_t ls,
-                  const std::uint8_t* rs, int nd);
+// One row move of every window column, in 16-bit wrapping arithmetic (nd a multiple of 16):
+// columns[i * nd + d] += |la_row[lcol[i]] - ra_row[rcol[i] + d]|
+//                        - |ls_row[lcol[i]] - rs_row[rcol[i] + d]|   for i < ncols, d < nd,
+// where la/ra are the rows entering the window and ls/rs the rows leaving it.
+void MoveRow16(std::uint16_t* columns, int ncols, int nd, const int* lcol, const int* rcol,
+               const std::uint8_t* la_row, const std::uint8_t* ra_row,
+               const std::uint8_t* ls_row, const std::uint8_t* rs_row);
 
 // The window SAD moved one column right (sad += add - sub, when add is not null), then its
 // smallest value, the first index of it and the smallest value outside that index +-1 (nd a

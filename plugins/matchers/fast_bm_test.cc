@@ -270,7 +270,8 @@ TEST(FastBm, RightViewFromTheCostsIsTheMirroredSearchsWinner) {
 
 // fast-bm's AVX2 search loops give the 128-bit loops' maps bit for bit: the disparity, its
 // validity, and every cost map (best SAD, margin, curvature, the right view from the costs), on
-// ranges of one and of several 32-disparity vectors and an odd image size.
+// ranges of one and of several 32-disparity vectors, one that the AVX2 kernels run on their
+// generic path (80: no loop of its own), and an odd image size.
 TEST(FastBm, EverySimdLevelGivesTheSameMapsBitForBit) {
   if (SupportedSimdLevel() != SimdLevel::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
   const SimdLevel previous = ActiveSimdLevel();
@@ -278,7 +279,8 @@ TEST(FastBm, EverySimdLevelGivesTheSameMapsBitForBit) {
   for (const ParameterSet& p :
        {ParameterSet{{"numDisparities", 16}, {"blockSize", 9}},
         ParameterSet{{"numDisparities", 48}, {"blockSize", 15}, {"uniquenessRatio", 0}},
-        ParameterSet{{"numDisparities", 64}, {"blockSize", 21}, {"minDisparity", -8}}}) {
+        ParameterSet{{"numDisparities", 64}, {"blockSize", 21}, {"minDisparity", -8}},
+        ParameterSet{{"numDisparities", 80}, {"blockSize", 11}}}) {
     Disparity maps[2];
     for (int level = 0; level < 2; ++level) {
       SetSimdLevel(level == 0 ? SimdLevel::kBaseline : SimdLevel::kAvx2);
