@@ -20,12 +20,14 @@
 //                  caches, summed by the union-find pass
 //                  (fast_bm_speckle_sums.h); FastBmBatchSpeckleMaps the same batch summed map by
 //                  map (DecisionBatch::SumValid's default: a map and a filter per point);
-//   OpenLoopFrame / OnlineFrame  one AdaptiveMatcher::Compute per frame on fast-bm, frames
-//                  cycling through eight exposures of the scene (a new search each frame): in
-//                  fixed mode (the open loop), and adaptive with fast-bm's online preset
-//                  (bm-online: a decision grid per search, a blockSize probe on every search)
-//                  under the default adaptive.max_overhead (0.15); OnlineFrameEverySearch the
-//                  same unbounded (max_overhead 0: a search on every frame);
+//   OpenLoopFrame  one AdaptiveMatcher::Compute per frame on fast-bm in fixed mode (the open
+//                  loop), frames cycling through eight exposures of the scene (a new search
+//                  each frame); OnlineFrameEverySearch the same adaptive with fast-bm's online
+//                  preset (bm-online: a decision grid per search, a blockSize probe on every
+//                  search) unbounded (adaptive.max_overhead 0: a search on every frame);
+//   OnlineFrame    the open loop and the online loop under the default max_overhead (0.15),
+//                  a frame on each per iteration, over three windows of 1200 frames: the
+//                  counters open_ms and online_ms are the two loops' summed times;
 //   PlantSweepU / PlantSweep2D  the 101 and 808 points through MatcherPlant::EvaluateBatch from
 //                  emptied caches, with density and gt-bad-2 measured at each: what `sweep` runs,
 //                  without its journal.
@@ -38,6 +40,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -419,54 +422,102 @@ void Register(const BenchScene& s, int threads) {
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
-  struct OnlineRow {
+  // Frames cycling through eight exposures of the scene: more than fast-bm's stage cache keeps
+  // (6 searches), so every frame is new to it.
+  auto frames_of = [](const StereoPair& pair) {
+    const PhotometricSchedule schedule = PhotometricSchedule::Parse("frames=8,exposure=1:0.86");
+    std::vector<StereoPair> frames;
+    for (int t = 0; t < schedule.frames; ++t) frames.push_back(ApplySchedule(pair, schedule, t));
+    return frames;
+  };
+  auto config_of = [&s](AdaptiveConfig::Mode mode, double max_overhead) {
+    RunConfig config;
+    config.matcher = "fast-bm";
+    config.parameters = {{"numDisparities", s.num_disparities}};
+    config.adaptive.mode = mode;
+    config.adaptive.max_overhead = max_overhead;
+    return config;
+  };
+  // Steady state: the first frame (which measures the start to bound the objective) and the
+  // running estimates are behind, as on a camera that has been running.
+  constexpr int kWarmFrames = 32;
+  struct FrameRow {
     const char* name;
     AdaptiveConfig::Mode mode;
     double max_overhead;  // adaptive.max_overhead.
   };
-  for (const OnlineRow& row :
-       {OnlineRow{"OpenLoopFrame", AdaptiveConfig::Mode::kFixed, 0.0},
-        OnlineRow{"OnlineFrame", AdaptiveConfig::Mode::kAdaptive, AdaptiveConfig().max_overhead},
-        OnlineRow{"OnlineFrameEverySearch", AdaptiveConfig::Mode::kAdaptive, 0.0}}) {
+  for (const FrameRow& row :
+       {FrameRow{"OpenLoopFrame", AdaptiveConfig::Mode::kFixed, 0.0},
+        FrameRow{"OnlineFrameEverySearch", AdaptiveConfig::Mode::kAdaptive, 0.0}}) {
     benchmark::RegisterBenchmark(
         (row.name + suffix).c_str(),
-        [&s, threads, row](benchmark::State& st) {
-          const StereoPair& pair = Pair(s);
-          // More frames than fast-bm's stage cache keeps (6 searches): every frame is new to it.
-          const PhotometricSchedule schedule =
-              PhotometricSchedule::Parse("frames=8,exposure=1:0.86");
-          std::vector<StereoPair> frames;
-          for (int t = 0; t < schedule.frames; ++t) frames.push_back(ApplySchedule(pair, schedule, t));
-          RunConfig config;
-          config.matcher = "fast-bm";
-          config.parameters = {{"numDisparities", s.num_disparities}};
-          config.adaptive.mode = row.mode;
-          config.adaptive.max_overhead = row.max_overhead;
+        [&s, threads, row, frames_of, config_of](benchmark::State& st) {
+          const std::vector<StereoPair> frames = frames_of(Pair(s));
           WithThreads(threads, [&] {
-            AdaptiveMatcher matcher(config);
-            int t = 0;
-            // Steady state: the first frame (which measures the start to bound the objective)
-            // and the running estimates are behind, as on a camera that has been running.
-            for (; t < 4 * schedule.frames; ++t) {
-              const StereoPair& f = frames[static_cast<std::size_t>(t % schedule.frames)];
-              matcher.Compute(f.left, f.right);
+            AdaptiveMatcher matcher(config_of(row.mode, row.max_overhead));
+            std::size_t t = 0;
+            for (; t < kWarmFrames; ++t) {
+              matcher.Compute(frames[t % frames.size()].left, frames[t % frames.size()].right);
             }
-            const int warm = matcher.Stats().adapted;
-            const int warm_frames = t;
             for (auto _ : st) {
-              const StereoPair& f = frames[static_cast<std::size_t>(t++ % schedule.frames)];
+              const StereoPair& f = frames[t++ % frames.size()];
               benchmark::DoNotOptimize(matcher.Compute(f.left, f.right));
             }
-            // The share of frames that searched.
-            const AdaptiveStats stats = matcher.Stats();
-            const int timed = stats.frames - warm_frames;
-            st.counters["searched"] =
-                timed > 0 ? static_cast<double>(stats.adapted - warm) / timed : 0.0;
           });
         })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
   }
+  // The online loop under the default bound against the open loop, paired: an iteration is one
+  // frame on each (the order alternating), each call timed, so that a shared machine's bursts of
+  // load fall on both alike; the counters are the two sums [ms] over the window. Under the bound
+  // a search comes every few hundred frames (its cost over the tenth of a frame the account
+  // grants): windows of 1200 frames hold several, where a short window would hold none or one.
+  benchmark::RegisterBenchmark(
+      ("OnlineFrame" + suffix).c_str(),
+      [&s, threads, frames_of, config_of](benchmark::State& st) {
+        using Clock = std::chrono::steady_clock;
+        const std::vector<StereoPair> frames = frames_of(Pair(s));
+        WithThreads(threads, [&] {
+          AdaptiveMatcher open(config_of(AdaptiveConfig::Mode::kFixed, 0.0));
+          AdaptiveMatcher online(
+              config_of(AdaptiveConfig::Mode::kAdaptive, AdaptiveConfig().max_overhead));
+          std::size_t t = 0;
+          for (; t < kWarmFrames; ++t) {
+            const StereoPair& f = frames[t % frames.size()];
+            open.Compute(f.left, f.right);
+            online.Compute(f.left, f.right);
+          }
+          const int warm_adapted = online.Stats().adapted;
+          double open_ms = 0.0, online_ms = 0.0;
+          int timed = 0;
+          auto timed_compute = [](AdaptiveMatcher* m, const StereoPair& f) {
+            const Clock::time_point t0 = Clock::now();
+            benchmark::DoNotOptimize(m->Compute(f.left, f.right));
+            return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+          };
+          for (auto _ : st) {
+            const StereoPair& f = frames[t % frames.size()];
+            if (t++ % 2 == 0) {
+              open_ms += timed_compute(&open, f);
+              online_ms += timed_compute(&online, f);
+            } else {
+              online_ms += timed_compute(&online, f);
+              open_ms += timed_compute(&open, f);
+            }
+            ++timed;
+          }
+          st.counters["open_ms"] = open_ms;
+          st.counters["online_ms"] = online_ms;
+          // The share of frames that searched.
+          st.counters["searched"] =
+              timed > 0 ? static_cast<double>(online.Stats().adapted - warm_adapted) / timed : 0.0;
+        });
+      })
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(1200)
+      ->Repetitions(3);
   RegisterSweep("FastBmSweepU" + suffix, s, threads, sweep_u);
   RegisterSweep("FastBmSweep2D" + suffix, s, threads, sweep_2d);
   // The floor of any 808-evaluation sweep under the Matcher contract: each evaluation returns a

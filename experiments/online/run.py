@@ -25,7 +25,7 @@ ground truth (gt-bad-2, gt-density, gt-err-2):
 
 Each strategy's time per frame is its wall time per frame as measured here, ground-truth metrics
 included (track's ms_per_frame; the tune's wall time): a comparison of strategies, not the
-matcher's overhead, which the bench rows OnlineFrame / OpenLoopFrame measure. Each sequence is
+matcher's overhead, which the bench row OnlineFrame measures (docs/performance.md). Each sequence is
 cached in OUT/runs/ (a rerun skips finished ones; files are written atomically). Writes
 OUT/report.md, OUT/study.json and OUT/online.png (mean gt-bad-2 per frame over the scenes, one
 panel per schedule). Needs the Python module (build/python).
