@@ -134,7 +134,7 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
                      FeatureBin(definitions.back(), row.values[static_cast<std::size_t>(n)][0])]
             : 0.0f;
     // Each feature's bins for the whole row, as offsets into `tables` (j * kFeatureBins + bin):
-    // FeatureBin's arithmetic, by vectors; NaN (never expected) fails 0 < t and lands in bin 0.
+    // FeatureBin's arithmetic, by vectors.
     thread_local std::vector<int> offsets;
     offsets.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(w));
     for (int j = 0; j < n; ++j) {
@@ -148,7 +148,10 @@ cv::Mat ConfidenceModel::Predict(const ConfidenceFeatures& features) const {
       const cv::v_int32x4 base = cv::v_setall_s32(j * kFeatureBins);
       int x = 0;
       for (; x + 4 <= w; x += 4) {
-        const cv::v_float32x4 t = cv::v_min(last, cv::v_max(zero, (cv::v_load(v + x) - lo) * scale));
+        // max(t, 0) first: on x86 (maxps returns its second operand for a NaN) a NaN, never
+        // expected, lands in bin 0 as FeatureBin puts it, not at a negative offset.
+        const cv::v_float32x4 t =
+            cv::v_min(cv::v_max((cv::v_load(v + x) - lo) * scale, zero), last);
         cv::v_store(o + x, cv::v_trunc(t) + base);  // t >= 0: truncation is floor.
       }
       for (; x < w; ++x) o[x] = j * kFeatureBins + FeatureBin(f, v[x]);
