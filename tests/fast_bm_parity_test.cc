@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "matchers/fast_bm.h"
@@ -164,16 +165,46 @@ INSTANTIATE_TEST_SUITE_P(Simd, FastBmParity, ::testing::ValuesIn(SupportedLevels
                            return std::string(SimdLevelName(info.param));
                          });
 
+// The random matrix in parts of kPartVectors, each a test of its own, so that the shards of the
+// suite share them (under the sanitizers one part of 200 vectors ran 150 s, a third of its shard
+// time); each part replays the generator's draws before it, so the parts together are the one
+// sequence of kVectors.
+constexpr int kVectors = 200;
+constexpr int kParts = 4;
+constexpr int kPartVectors = kVectors / kParts;
+
+class FastBmParityPart : public ::testing::TestWithParam<std::tuple<SimdLevel, int>> {
+ protected:
+  void SetUp() override {
+    previous_ = ActiveSimdLevel();
+    const SimdLevel level = std::get<0>(GetParam());
+    ASSERT_EQ(SetSimdLevel(level), level);
+  }
+  void TearDown() override { SetSimdLevel(previous_); }
+
+ private:
+  SimdLevel previous_ = SimdLevel::kBaseline;
+};
+
+INSTANTIATE_TEST_SUITE_P(
+    Simd, FastBmParityPart,
+    ::testing::Combine(::testing::ValuesIn(SupportedLevels()), ::testing::Range(0, kParts)),
+    [](const ::testing::TestParamInfo<std::tuple<SimdLevel, int>>& info) {
+      return std::string(SimdLevelName(std::get<0>(info.param))) + "_part" +
+             std::to_string(std::get<1>(info.param));
+    });
+
 // Even-numbered vectors are drawn from the whole domain; odd-numbered ones from the box where
 // OpenCV runs its 16-bit kernel (blockSize <= 21, preFilterCap <= 31), which uniform draws over
 // the whole domain would visit only once in ~40 draws although it holds the usual settings.
-TEST_P(FastBmParity, RandomParameterMatrixOnRealAndSyntheticPairs) {
-  constexpr int kVectors = 200;
+TEST_P(FastBmParityPart, RandomParameterMatrixOnRealAndSyntheticPairs) {
+  const int part = std::get<1>(GetParam());
+  const int first = part * kPartVectors, end = first + kPartVectors;
   const auto& scenes = Scenes();
   std::mt19937 rng(20261213);
   std::map<std::string, std::unique_ptr<Matcher>> fast;
   Tally tally;
-  for (int i = 0; i < kVectors; ++i) {
+  for (int i = 0; i < end; ++i) {
     const Scene& scene = scenes[static_cast<std::size_t>(i) % scenes.size()];
     auto& m = fast[scene.label];
     if (!m) m = MatcherRegistry::Instance().Create("fast-bm");
@@ -181,6 +212,7 @@ TEST_P(FastBmParity, RandomParameterMatrixOnRealAndSyntheticPairs) {
     while (i % 2 == 1 && (v.at("blockSize") > 21 || v.at("preFilterCap") > 31)) {
       v = DrawParameters(m->Spec(), scene.pair.size(), &rng);
     }
+    if (i < first) continue;  // Another part's vector: drawn only to keep the sequence.
     // Every fourth vector without the two filters that need BM's 16-bit map, which fast-bm
     // then skips (uniform draws almost never turn both off).
     if (i % 4 == 3) {
@@ -189,13 +221,13 @@ TEST_P(FastBmParity, RandomParameterMatrixOnRealAndSyntheticPairs) {
     }
     ExpectSame(scene, v, m.get(), &tally);
   }
-  EXPECT_EQ(tally.exact_cases + tally.layout_cases, kVectors);
-  EXPECT_GE(tally.exact_cases, kVectors / 2);
+  EXPECT_EQ(tally.exact_cases + tally.layout_cases, kPartVectors);
+  EXPECT_GE(tally.exact_cases, kPartVectors / 2);
   std::printf(
-      "fast-bm parity: %d of %d vectors in the exact domain, all identical; %d OpenCV "
+      "fast-bm parity, vectors %d-%d: %d of %d in the exact domain, all identical; %d OpenCV "
       "cost-layout cases, %d of them identical, worst share of identical pixels %.5f\n",
-      tally.exact_cases, kVectors, tally.layout_cases, tally.layout_identical,
-      tally.worst_layout_share);
+      first, end - 1, tally.exact_cases, kPartVectors, tally.layout_cases,
+      tally.layout_identical, tally.worst_layout_share);
 }
 
 // The largest odd blockSize the spec's rules allow on `pair` with the other values of `v`.
