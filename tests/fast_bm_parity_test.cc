@@ -139,20 +139,28 @@ ParameterSet DrawParameters(const ParameterSpec& spec, cv::Size image, std::mt19
   }
 }
 
-// Every SIMD level this machine has (stereoloop/simd.h): fast-bm's search has a 128-bit and an
-// AVX2 path, and both must give cv::StereoBM's maps. Each test makes its own matchers, so no
-// stage cache carries a map from one level to the other.
-class FastBmParity : public ::testing::TestWithParam<SimdLevel> {
+// A test at one SIMD level (stereoloop/simd.h), LevelOf(its parameter), and the level before
+// restored after it: fast-bm's search has a 128-bit and an AVX2 path, and both must give
+// cv::StereoBM's maps. Each test makes its own matchers, so no stage cache carries a map from
+// one level to the other.
+template <typename Param, SimdLevel (*LevelOf)(const Param&)>
+class AtSimdLevel : public ::testing::TestWithParam<Param> {
  protected:
   void SetUp() override {
     previous_ = ActiveSimdLevel();
-    ASSERT_EQ(SetSimdLevel(GetParam()), GetParam());
+    const SimdLevel level = LevelOf(this->GetParam());
+    ASSERT_EQ(SetSimdLevel(level), level);
   }
   void TearDown() override { SetSimdLevel(previous_); }
 
  private:
   SimdLevel previous_ = SimdLevel::kBaseline;
 };
+
+SimdLevel TheLevel(const SimdLevel& level) { return level; }
+
+// Every SIMD level this machine has.
+class FastBmParity : public AtSimdLevel<SimdLevel, TheLevel> {};
 
 std::vector<SimdLevel> SupportedLevels() {
   std::vector<SimdLevel> levels = {SimdLevel::kBaseline};
@@ -173,18 +181,12 @@ constexpr int kVectors = 200;
 constexpr int kParts = 4;
 constexpr int kPartVectors = kVectors / kParts;
 
-class FastBmParityPart : public ::testing::TestWithParam<std::tuple<SimdLevel, int>> {
- protected:
-  void SetUp() override {
-    previous_ = ActiveSimdLevel();
-    const SimdLevel level = std::get<0>(GetParam());
-    ASSERT_EQ(SetSimdLevel(level), level);
-  }
-  void TearDown() override { SetSimdLevel(previous_); }
+SimdLevel LevelOfPart(const std::tuple<SimdLevel, int>& level_and_part) {
+  return std::get<0>(level_and_part);
+}
 
- private:
-  SimdLevel previous_ = SimdLevel::kBaseline;
-};
+// Every SIMD level this machine has, times the parts.
+class FastBmParityPart : public AtSimdLevel<std::tuple<SimdLevel, int>, LevelOfPart> {};
 
 INSTANTIATE_TEST_SUITE_P(
     Simd, FastBmParityPart,

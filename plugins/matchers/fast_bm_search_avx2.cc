@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #if defined(__clang__)
 #pragma clang attribute push(__attribute__((target("avx2"))), apply_to = function)
@@ -84,6 +85,26 @@ inline __attribute__((always_inline)) void Scan(std::uint16_t* sad, const std::u
 
 namespace {
 
+// Calls f(std::integral_constant<int, nd / 16>) for the common ranges (16 to 256 disparities:
+// BM's default 64, the street scenes' 128, ...), so that the kernels' loops over the
+// disparities have a constant trip count and unroll; f(std::integral_constant<int, 0>) (any nd)
+// for the others.
+template <typename F>
+inline void WithVectorCount(int nd, F&& f) {
+  switch (nd) {
+    case 16: return f(std::integral_constant<int, 1>());
+    case 32: return f(std::integral_constant<int, 2>());
+    case 48: return f(std::integral_constant<int, 3>());
+    case 64: return f(std::integral_constant<int, 4>());
+    case 96: return f(std::integral_constant<int, 6>());
+    case 128: return f(std::integral_constant<int, 8>());
+    case 160: return f(std::integral_constant<int, 10>());
+    case 192: return f(std::integral_constant<int, 12>());
+    case 256: return f(std::integral_constant<int, 16>());
+    default: return f(std::integral_constant<int, 0>());
+  }
+}
+
 // v[d] += |la - ra[d]| - |ls - rs[d]| for d < nd (16 * kVectors when kVectors > 0, else nd_any;
 // a multiple of 16): one window column moved down a row.
 template <int kVectors>
@@ -136,23 +157,10 @@ void MoveRow(std::uint16_t* columns, int ncols, int nd, const int* lcol, const i
 void MoveRow16(std::uint16_t* columns, int ncols, int nd, const int* lcol, const int* rcol,
                const std::uint8_t* la_row, const std::uint8_t* ra_row,
                const std::uint8_t* ls_row, const std::uint8_t* rs_row) {
-  switch (nd) {  // The common ranges get their own loop, as ScanRow16.
-#define STEREOLOOP_MOVE_ROW(n)                                                         \
-  case 16 * (n):                                                                        \
-    return MoveRow<(n)>(columns, ncols, nd, lcol, rcol, la_row, ra_row, ls_row, rs_row);
-    STEREOLOOP_MOVE_ROW(1)
-    STEREOLOOP_MOVE_ROW(2)
-    STEREOLOOP_MOVE_ROW(3)
-    STEREOLOOP_MOVE_ROW(4)
-    STEREOLOOP_MOVE_ROW(6)
-    STEREOLOOP_MOVE_ROW(8)
-    STEREOLOOP_MOVE_ROW(10)
-    STEREOLOOP_MOVE_ROW(12)
-    STEREOLOOP_MOVE_ROW(16)
-#undef STEREOLOOP_MOVE_ROW
-    default:
-      return MoveRow<0>(columns, ncols, nd, lcol, rcol, la_row, ra_row, ls_row, rs_row);
-  }
+  WithVectorCount(nd, [&](auto vectors) {
+    MoveRow<decltype(vectors)::value>(columns, ncols, nd, lcol, rcol, la_row, ra_row, ls_row,
+                                      rs_row);
+  });
 }
 
 void BestAndSecond16(std::uint16_t* sad, const std::uint16_t* add, const std::uint16_t* sub,
@@ -166,7 +174,6 @@ namespace {
 inline __attribute__((always_inline)) void UpdateRightView(const std::uint16_t* sad, int nd,
                                                            int j, const RightView& right) {
   const __m256i lane = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-  const __m256i sign = _mm256_set1_epi16(static_cast<short>(0x8000));
   // sad[k] is the cost of right column x - maxD + k at disparity maxD - k (x = x0 + j): the
   // slice of the right row's winners takes the smaller cost, the larger disparity on ties.
   const int base = right.x0 + j - right.max_disparity;
@@ -179,13 +186,12 @@ inline __attribute__((always_inline)) void UpdateRightView(const std::uint16_t* 
   for (; k + 16 <= k1; k += 16) {
     const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sad + k));
     const __m256i held = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rb + k));
-    // cost <= held, unsigned: not (held < cost).
-    const __m256i take = _mm256_xor_si256(
-        _mm256_cmpgt_epi16(_mm256_xor_si256(cost, sign), _mm256_xor_si256(held, sign)),
-        _mm256_set1_epi16(-1));
+    // take: cost <= held, unsigned, from min(cost, held) == cost (as Scan: no sign flips).
+    const __m256i lower = _mm256_min_epu16(cost, held);
+    const __m256i take = _mm256_cmpeq_epi16(lower, cost);
     const __m256i disparity =
         _mm256_sub_epi16(_mm256_set1_epi16(static_cast<short>(top - k)), lane);
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(rb + k), _mm256_min_epu16(cost, held));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(rb + k), lower);
     _mm256_storeu_si256(
         reinterpret_cast<__m256i*>(rd + k),
         _mm256_blendv_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(rd + k)),
@@ -229,25 +235,10 @@ void ScanRow(std::uint16_t* sad, const std::uint16_t* columns, int nd_any, int h
 void ScanRow16(std::uint16_t* sad, const std::uint16_t* columns, int nd, int half, int first,
                int count, int* best, int* second, int* prev, int* next, int* index,
                const RightView* right) {
-  switch (nd) {  // The common ranges (BM's default 64, the street scenes' 128, ...).
-#define STEREOLOOP_SCAN_ROW(n)                                                               \
-  case 16 * (n):                                                                              \
-    return ScanRow<(n)>(sad, columns, nd, half, first, count, best, second, prev, next, index, \
-                        right);
-    STEREOLOOP_SCAN_ROW(1)
-    STEREOLOOP_SCAN_ROW(2)
-    STEREOLOOP_SCAN_ROW(3)
-    STEREOLOOP_SCAN_ROW(4)
-    STEREOLOOP_SCAN_ROW(6)
-    STEREOLOOP_SCAN_ROW(8)
-    STEREOLOOP_SCAN_ROW(10)
-    STEREOLOOP_SCAN_ROW(12)
-    STEREOLOOP_SCAN_ROW(16)
-#undef STEREOLOOP_SCAN_ROW
-    default:
-      return ScanRow<0>(sad, columns, nd, half, first, count, best, second, prev, next, index,
-                        right);
-  }
+  WithVectorCount(nd, [&](auto vectors) {
+    ScanRow<decltype(vectors)::value>(sad, columns, nd, half, first, count, best, second, prev,
+                                      next, index, right);
+  });
 }
 
 namespace finish {
